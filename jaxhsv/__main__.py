@@ -1,0 +1,4 @@
+from jaxhsv.cli import main
+
+
+raise SystemExit(main())

@@ -1,0 +1,72 @@
+"""Command-line interface: a thin argparse layer over the public API (no physics here).
+
+Each sub-command lives in its own module ``jaxhsv/cli/_<name>.py`` exposing
+``add_parser(subparsers)`` (which registers the parser and sets ``func``). The CLI runs in
+float64 and uses JAX's persistent compilation cache so repeated calls skip compilation.
+"""
+
+import argparse
+import importlib
+import importlib.util
+import os
+import sys
+
+
+COMMANDS = [
+    "forces",
+    "modes",
+    "trim",
+    "linearize",
+    "simulate",
+    "database",
+    "fit",
+    "reproduce",
+]
+
+
+def _configure_jax():
+    os.environ.setdefault("JAX_ENABLE_X64", "1")
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    cache = os.environ.get(
+        "JAXHSV_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache", "jaxhsv", "xla")
+    )
+    if cache and cache.lower() != "off":
+        try:
+            os.makedirs(cache, exist_ok=True)
+            jax.config.update("jax_compilation_cache_dir", cache)
+            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+        except OSError:
+            pass
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from jaxhsv import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="jaxhsv",
+        description="Differentiable flexible air-breathing hypersonic vehicle model (JAX).",
+    )
+    parser.add_argument("--version", action="version", version=f"jaxhsv {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        modname = f"jaxhsv.cli._{name}"
+        if importlib.util.find_spec(modname) is None:
+            continue  # sub-command not built yet
+        importlib.import_module(modname).add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    _configure_jax()
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as exc:  # bad user input: clear message, no traceback
+        print(f"jaxhsv {args.command}: error: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,50 @@
+"""Helpers shared by the CLI sub-commands."""
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+
+def to_jsonable(obj):
+    """Convert arrays/NumPy scalars (recursively) to plain Python for json.dumps."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if hasattr(obj, "shape") or isinstance(obj, (np.generic,)):
+        arr = np.asarray(obj)
+        if np.iscomplexobj(arr):
+            arr = np.stack([arr.real, arr.imag], axis=-1)
+        return arr.tolist()
+    return obj
+
+
+def print_json(obj):
+    print(json.dumps(to_jsonable(obj), indent=2))
+
+
+def atomic_write_text(path, text):
+    """Write ``text`` to ``path`` atomically (temp file in the same folder, then rename)."""
+    path = os.fspath(path)
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def add_vehicle_arg(parser):
+    parser.add_argument(
+        "--vehicle",
+        choices=["calibrated", "literature"],
+        default="calibrated",
+        help="which built-in vehicle (default: the paper-calibrated one)",
+    )

@@ -1,0 +1,96 @@
+"""The model interface shared by the physics-based model and every control-oriented model.
+
+Anything that supplies lift, drag, thrust, pitching moment and generalised forces for a flight
+condition is a model: the equations of motion (`jaxhsv.dynamics`), trim, linearisation and
+simulation (`jaxhsv.analysis`) and the database generator (`jaxhsv.data`) take any
+``AbstractModel``. Conventions: SPEC section 1 (US customary per unit span, radians, body axes
+x forward / z down, M nose-up positive, eta mass-normalised).
+"""
+
+import abc
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+
+class Forces(eqx.Module):
+    """Forces and moments per unit span at one flight condition.
+
+    Attributes:
+        L: lift [lbf/ft].
+        D: drag [lbf/ft].
+        T: thrust along body x [lbf/ft].
+        M: pitching moment about the CG, nose-up positive [lbf*ft/ft] (includes the thrust moment).
+        N: generalised forces of the elastic modes, shape (n_modes,) [lbf*ft/ft per (ft*slug^0.5)
+           -- i.e. such that eta_ddot_i = ... + N_i].
+        regime: int32 bit flags of `jaxhsv._results.Regime` (0 = ok).
+        extras: optional dict of named breakdown arrays (model specific, may be empty).
+    """
+
+    L: jax.Array
+    D: jax.Array
+    T: jax.Array
+    M: jax.Array
+    N: jax.Array
+    regime: jax.Array
+    extras: dict = eqx.field(default_factory=dict)
+
+
+class AbstractModel(eqx.Module):
+    """A longitudinal force model usable with the equations of motion of SPEC section 8.
+
+    Subclasses provide the fields/properties below and ``forces``. ``n_modes`` is static: 3 for
+    the flexible models (11 states), 0 for rigid models such as Parker's COM (5 states).
+    """
+
+    n_modes: eqx.AbstractClassVar[int]
+
+    @property
+    @abc.abstractmethod
+    def mass(self) -> jax.Array:
+        """Vehicle mass per unit span [slug/ft]."""
+
+    @property
+    @abc.abstractmethod
+    def Iyy(self) -> jax.Array:
+        """Pitch inertia per unit span about the CG [slug*ft^2/ft]."""
+
+    @property
+    @abc.abstractmethod
+    def g(self) -> jax.Array:
+        """Gravitational acceleration [ft/s^2] (flat Earth, constant)."""
+
+    @property
+    @abc.abstractmethod
+    def omega(self) -> jax.Array:
+        """Natural frequencies of the elastic modes, shape (n_modes,) [rad/s]."""
+
+    @property
+    @abc.abstractmethod
+    def zeta(self) -> jax.Array:
+        """Structural damping ratios of the elastic modes, shape (n_modes,) [-]."""
+
+    @abc.abstractmethod
+    def speed_of_sound(self, h: jax.Array) -> jax.Array:
+        """Speed of sound [ft/s] at geometric altitude ``h`` [ft] in this model's atmosphere."""
+
+    @abc.abstractmethod
+    def forces(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
+        """Forces at one point.
+
+        Args:
+            V: airspeed [ft/s].
+            h: geometric altitude [ft].
+            alpha: angle of attack [rad].
+            Q: pitch rate [rad/s].
+            eta: elastic coordinates, shape (n_modes,) [ft*slug^0.5].
+            eta_dot: their rates, shape (n_modes,) [ft*slug^0.5/s].
+            delta_e: elevator deflection, trailing edge down positive [rad].
+            phi: fuel equivalence ratio [-].
+        """
+
+
+def zeros_modes(model: AbstractModel, dtype=None):
+    """A zero elastic-coordinate vector of the right length for ``model``."""
+    return jnp.zeros((model.n_modes,), dtype=dtype)
