@@ -1,0 +1,102 @@
+"""Benchmark harness: compile time apart from run time, throughput, ratio against a baseline
+measured in the same run, machine and versions; results printed as a table and saved as JSON.
+
+A benchmark module ``benchmarks/bench_<topic>.py`` defines ``run(quick: bool) -> list[dict]``;
+each dict is made with ``record(...)`` below.
+"""
+
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+
+def block(x):
+    """Wait for every JAX array in ``x`` (a pytree) to be ready."""
+    import jax
+
+    return jax.block_until_ready(x)
+
+
+def time_call(fn, *args, repeat=3, number=1):
+    """Best wall time over ``repeat`` runs of ``number`` calls (seconds per call)."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            out = fn(*args)
+            block(out)
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def time_compile(jitted, *args):
+    """Seconds to lower + compile ``jitted`` for ``args``; returns (seconds, compiled)."""
+    t0 = time.perf_counter()
+    compiled = jitted.lower(*args).compile()
+    return time.perf_counter() - t0, compiled
+
+
+def record(name, *, n, run_s, compile_s=None, baseline_name=None, baseline_s=None, target=None,
+           extra=None):
+    """One result row. ``ratio`` = baseline time / our time (>1 means we are faster)."""
+    row = {
+        "name": name,
+        "n": int(n),
+        "compile_s": None if compile_s is None else float(compile_s),
+        "run_s": float(run_s),
+        "throughput_per_s": float(n / run_s) if run_s > 0 else None,
+        "baseline": baseline_name,
+        "baseline_s": None if baseline_s is None else float(baseline_s),
+        "ratio": None if baseline_s is None else float(baseline_s / run_s),
+        "target": target,
+    }
+    if extra:
+        row.update(extra)
+    return row
+
+
+def machine_info():
+    import jax
+
+    info = {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpu_count": os.cpu_count(),
+        "jax": jax.__version__,
+        "devices": [str(d) for d in jax.devices()],
+        "x64": bool(jax.config.jax_enable_x64),
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    try:
+        import jaxlib
+
+        info["jaxlib"] = jaxlib.__version__
+    except Exception:  # pragma: no cover
+        pass
+    return info
+
+
+def print_table(rows):
+    cols = ["name", "n", "compile_s", "run_s", "throughput_per_s", "baseline", "ratio", "target"]
+    def fmt(v):
+        if v is None:
+            return "-"
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return str(v)
+    widths = [max(len(c), *(len(fmt(r.get(c))) for r in rows)) for c in cols] if rows else []
+    print("  ".join(c.ljust(w) for c, w in zip(cols, widths)))
+    for r in rows:
+        print("  ".join(fmt(r.get(c)).ljust(w) for c, w in zip(cols, widths)))
+
+
+def save(rows, path):
+    payload = {"machine": machine_info(), "results": rows}
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(payload, f, indent=2)
+    os.replace(tmp, path)
