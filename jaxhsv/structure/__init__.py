@@ -1,1 +1,21 @@
-"""jaxhsv.structure."""
+"""jaxhsv.structure: assumed-modes free-free beam (paper §2.1, §3.1; SPEC §5).
+
+Public API (docs/architecture.md): :class:`Beam`, :func:`modes` -> :class:`Modes`,
+:func:`literature_beam`, :func:`calibrated_beam`.
+"""
+
+from ._basis import free_free_roots as free_free_roots
+from ._beam import (
+    DELTA_TAU_PAPER_DEG as DELTA_TAU_PAPER_DEG,
+    ETA_TABLE7 as ETA_TABLE7,
+    M_TOTAL_PARKER as M_TOTAL_PARKER,
+    OMEGA_PAPER as OMEGA_PAPER,
+    Beam as Beam,
+    calibrated_beam as calibrated_beam,
+    literature_beam as literature_beam,
+    load_beam as load_beam,
+    mass_distribution as mass_distribution,
+    stiffness_distribution as stiffness_distribution,
+    total_mass as total_mass,
+)
+from ._modes import Modes as Modes, beam_matrices as beam_matrices, modes as modes
