@@ -1,1 +1,20 @@
-"""jaxhsv.dynamics."""
+"""Equations of motion (SPEC section 8) and differentiable rollouts (SPEC section 10)."""
+
+from ._eom import (
+    INPUTS as INPUTS,
+    StateIndex as StateIndex,
+    eom as eom,
+    eom_and_forces as eom_and_forces,
+    split_state as split_state,
+    state_names as state_names,
+    state_units as state_units,
+)
+from ._simulate import (
+    Envelope as Envelope,
+    SimCode as SimCode,
+    SimulationResult as SimulationResult,
+    describe_sim as describe_sim,
+    doublet_input as doublet_input,
+    simulate as simulate,
+    step_input as step_input,
+)

@@ -1,0 +1,297 @@
+"""Differentiable, batchable rollouts of the nonlinear equations of motion (SPEC section 10).
+
+Built on diffrax. Defaults are chosen so that ``jax.vmap`` and reverse-mode differentiation are
+cheap and reproducible: a fixed-step explicit Runge-Kutta method (Tsit5 by default) with a fixed
+step count, no adaptive step control (so every member of a vmapped batch takes the same steps),
+and ``RecursiveCheckpointAdjoint`` for ``jax.grad``. For ``jax.jacfwd`` through a rollout pass
+``adjoint=diffrax.ForwardMode()``.
+
+Leaving the valid envelope is reported, never hidden: the result carries the OR of the model's
+regime flags over the saved points, a ``result`` bit set (``SimCode``) and the first saved time
+at which anything went wrong (``t_exit``; ``inf`` if never).
+"""
+
+import enum
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._results import INVALID
+from .._validate import check_range, check_shape, is_concrete
+from ..models.base import AbstractModel
+from ..units import DEG
+from ._eom import eom_and_forces, state_names
+
+
+class SimCode(enum.IntFlag):
+    """Bit flags of ``SimulationResult.result`` (0 = the whole rollout stayed valid)."""
+
+    OK = 0
+    INVALID_REGIME = 1 << 0  # the model flagged a point invalid (Regime INVALID bits)
+    NONFINITE_STATE = 1 << 1  # the state became NaN/inf
+    ALTITUDE_ENVELOPE = 1 << 2  # h left [h_min, h_max]
+    VELOCITY_ENVELOPE = 1 << 3  # V left [V_min, V_max]
+    ALPHA_ENVELOPE = 1 << 4  # |alpha| > alpha_max
+    SOLVER_FAILED = 1 << 5  # diffrax reported a failure (e.g. max_steps with adaptive steps)
+
+
+_SIM_MESSAGES = {
+    SimCode.INVALID_REGIME: "the force model flagged a point invalid (see `regime`)",
+    SimCode.NONFINITE_STATE: "the state became NaN or infinite",
+    SimCode.ALTITUDE_ENVELOPE: "altitude left the envelope",
+    SimCode.VELOCITY_ENVELOPE: "airspeed left the envelope",
+    SimCode.ALPHA_ENVELOPE: "angle of attack left the envelope",
+    SimCode.SOLVER_FAILED: "the ODE solver reported a failure",
+}
+
+
+def describe_sim(code) -> list[str]:
+    """Human-readable list of the ``SimCode`` bits set in ``code``."""
+    code = int(code)
+    if code == 0:
+        return ["ok"]
+    return [m for f, m in _SIM_MESSAGES.items() if code & int(f)]
+
+
+class Envelope(eqx.Module):
+    """Box the rollout must stay in (ours: generous defaults around the paper's Table 1 ranges,
+    V 7,500-11,000 ft/s and |alpha| <= 5 deg, widened so that a transient is not flagged).
+
+    Attributes:
+        V_min, V_max: airspeed bounds [ft/s] (default 3,000 / 15,000).
+        h_min, h_max: altitude bounds [ft] (default 30,000 / 150,000).
+        alpha_max: bound on |alpha| [rad] (default 15 deg).
+    """
+
+    V_min: float = 3000.0
+    V_max: float = 15000.0
+    h_min: float = 30000.0
+    h_max: float = 150000.0
+    alpha_max: float = 15.0 * DEG
+
+
+class SimulationResult(eqx.Module):
+    """A rollout (leading batch axes when vmapped).
+
+    Attributes:
+        ts: saved times, shape (n_save,) [s].
+        xs: states at ``ts``, shape (n_save, n_x) (SPEC section 1 order and units).
+        us: inputs applied at ``ts``, shape (n_save, 2) (delta_e [rad], phi [-]).
+        regime: OR of the model's regime flags over the saved points (int32).
+        result: ``SimCode`` bits (int32), 0 when the rollout stayed valid throughout.
+        t_exit: first saved time at which a ``result`` bit was raised [s]; inf if never.
+        solver_result: 0 when diffrax reported success, 1 otherwise (int32).
+        state_names: names of the states (static).
+    """
+
+    ts: jax.Array
+    xs: jax.Array
+    us: jax.Array
+    regime: jax.Array
+    result: jax.Array
+    t_exit: jax.Array
+    solver_result: jax.Array
+    state_names: tuple = eqx.field(static=True, default=())
+
+    @property
+    def ok(self):
+        """True where the rollout stayed valid throughout."""
+        return self.result == 0
+
+    def describe(self) -> list[str]:
+        """Messages for an unbatched result (concrete values only)."""
+        return describe_sim(self.result)
+
+
+def _open_loop(inputs, input_times, dtype):
+    """Turn ``inputs`` into a function t -> u (shape (2,))."""
+    if callable(inputs):
+        return lambda t: jnp.asarray(inputs(t), dtype)
+    arr = jnp.asarray(inputs, dtype)
+    if arr.ndim == 1:
+        return lambda t: arr
+    if input_times is None:
+        raise ValueError("inputs given on a time grid need input_times (shape (n_t,)) [s]")
+    interp = diffrax.LinearInterpolation(ts=jnp.asarray(input_times, dtype), ys=arr)
+    return interp.evaluate
+
+
+def simulate(
+    model: AbstractModel,
+    x0,
+    t_final: float,
+    *,
+    inputs=None,
+    feedback=None,
+    input_times=None,
+    dt: float = 0.01,
+    n_save: int | None = None,
+    solver=None,
+    adjoint=None,
+    adaptive: bool = False,
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+    max_steps: int | None = None,
+    envelope: Envelope | None = None,
+) -> SimulationResult:
+    """Roll the nonlinear model of SPEC section 8 forward in time.
+
+    The applied input is ``u(t, x) = open_loop(t) + feedback(t, x)`` (either part optional).
+
+    Args:
+        model: any ``AbstractModel``.
+        x0: initial state, shape (5 + 2 n_modes,) (SPEC section 1 order and units).
+        t_final: duration [s] (> 0, a Python number: it fixes the step count).
+        inputs: open-loop input: a constant (2,) array (delta_e [rad], phi [-]), an array
+            (n_t, 2) on ``input_times`` (linearly interpolated), or a callable ``t -> u``.
+            Default zero (then ``feedback`` must supply the whole input).
+        feedback: optional state feedback ``(t, x) -> u`` added to the open-loop part, e.g.
+            ``lambda t, x: -K @ (x - x_trim)``.
+        input_times: times [s] of an input array, shape (n_t,).
+        dt: step [s] (fixed-step default 0.01 s; with ``adaptive`` the initial step).
+        n_save: number of equally spaced saved points including t = 0 and ``t_final``
+            (default: every step).
+        solver: a diffrax solver (default ``diffrax.Tsit5()``; ``diffrax.Heun()`` or
+            ``diffrax.Euler()`` are cheaper, less accurate).
+        adjoint: diffrax adjoint (default ``RecursiveCheckpointAdjoint()``, reverse mode; use
+            ``diffrax.ForwardMode()`` under ``jax.jacfwd``).
+        adaptive: use a PID step-size controller with ``rtol``/``atol`` instead of fixed steps
+            (vmapped members then share the step sequence of the worst one).
+        rtol, atol: tolerances for ``adaptive``.
+        max_steps: step budget (default: exactly the fixed step count; 16 times it when
+            adaptive).
+        envelope: ``Envelope`` checked at every saved point (default ``Envelope()``).
+
+    Returns:
+        ``SimulationResult``. Batched use: ``jax.vmap(lambda x0: simulate(model, x0, T))``.
+
+    Raises:
+        ValueError: concrete bad ``x0`` shape or non-finite values, ``t_final`` or ``dt`` <= 0.
+
+    References:
+        SPEC sections 8 and 10; diffrax (Kidger 2021) for the integrators and adjoints.
+    """
+    n_x = 5 + 2 * model.n_modes
+    check_shape("x0", x0, (n_x,))
+    if is_concrete(x0):
+        np_x0 = np.asarray(x0, dtype=float)
+        if not np.all(np.isfinite(np_x0)):
+            raise ValueError(f"x0 must be finite; got {np_x0}")
+    check_range("t_final", t_final, 0.0, None, lo_open=True, unit="s")
+    check_range("dt", dt, 0.0, None, lo_open=True, unit="s")
+    t_final = float(t_final)
+    n_steps = max(1, int(round(t_final / float(dt))))
+    if n_save is None:
+        n_save = n_steps + 1
+    if envelope is None:
+        envelope = Envelope()
+    if solver is None:
+        solver = diffrax.Tsit5()
+    if adjoint is None:
+        adjoint = diffrax.RecursiveCheckpointAdjoint()
+    if max_steps is None:
+        max_steps = n_steps if not adaptive else 16 * n_steps
+    x0 = jnp.asarray(x0)
+    dtype = jnp.result_type(x0, float)
+    x0 = x0.astype(dtype)
+    open_fn = None if inputs is None else _open_loop(inputs, input_times, dtype)
+
+    def control(t, x):
+        u = jnp.zeros((2,), dtype)
+        if open_fn is not None:
+            u = u + open_fn(t)
+        if feedback is not None:
+            u = u + jnp.asarray(feedback(t, x), dtype)
+        return u
+
+    def vf(t, x, args):
+        return eom_and_forces(args, x, control(t, x))[0]
+
+    ts = jnp.linspace(0.0, t_final, n_save, dtype=dtype)
+    if adaptive:
+        controller = diffrax.PIDController(rtol=rtol, atol=atol)
+    else:
+        controller = diffrax.ConstantStepSize()
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(vf),
+        solver,
+        t0=0.0,
+        t1=t_final,
+        dt0=t_final / n_steps,
+        y0=x0,
+        args=model,
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=controller,
+        adjoint=adjoint,
+        max_steps=max_steps,
+        throw=False,
+    )
+    xs = sol.ys
+    return _assess(model, ts, xs, control, envelope, sol.result)
+
+
+def _assess(model, ts, xs, control, envelope, solver_result):
+    """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe)."""
+    us = jax.vmap(control)(ts, xs)
+    regimes = jax.vmap(lambda x, u: eom_and_forces(model, x, u)[1].regime)(xs, us)
+    regimes = jnp.asarray(regimes, jnp.int32)
+    finite = jnp.all(jnp.isfinite(xs), axis=-1)
+    V, alpha, h = xs[:, 0], xs[:, 1], xs[:, 4]
+    # NaN compares False, so a NaN state fails each "inside" test and is caught below as well.
+    in_h = (h >= envelope.h_min) & (h <= envelope.h_max)
+    in_V = (V >= envelope.V_min) & (V <= envelope.V_max)
+    in_a = jnp.abs(alpha) <= envelope.alpha_max
+    codes = (
+        jnp.where((regimes & int(INVALID)) != 0, int(SimCode.INVALID_REGIME), 0)
+        | jnp.where(finite, 0, int(SimCode.NONFINITE_STATE))
+        | jnp.where(in_h | ~finite, 0, int(SimCode.ALTITUDE_ENVELOPE))
+        | jnp.where(in_V | ~finite, 0, int(SimCode.VELOCITY_ENVELOPE))
+        | jnp.where(in_a | ~finite, 0, int(SimCode.ALPHA_ENVELOPE))
+    ).astype(jnp.int32)
+    failed = solver_result != diffrax.RESULTS.successful
+    result = jnp.bitwise_or.reduce(codes) | jnp.where(failed, int(SimCode.SOLVER_FAILED), 0)
+    result = result.astype(jnp.int32)
+    bad = codes != 0
+    t_exit = jnp.min(jnp.where(bad, ts, jnp.inf))
+    return SimulationResult(
+        ts=ts,
+        xs=xs,
+        us=us,
+        regime=jnp.bitwise_or.reduce(regimes).astype(jnp.int32),
+        result=result,
+        t_exit=t_exit,
+        solver_result=jnp.where(failed, 1, 0).astype(jnp.int32),
+        state_names=state_names(model.n_modes),
+    )
+
+
+def step_input(t, *, t_on=1.0, amplitude=1.0 * DEG, channel=0, base=None):
+    """Step on one input channel: base + amplitude * [t >= t_on] (channel 0 delta_e, 1 phi).
+
+    Args:
+        t: time [s].
+        t_on: step time [s].
+        amplitude: step size [rad for delta_e, - for phi].
+        channel: 0 (delta_e) or 1 (phi).
+        base: the input before the step, shape (2,) (default zeros).
+
+    Returns:
+        u(t), shape (2,). (ours: a convenience for the CLI and examples.)
+    """
+    base = jnp.zeros((2,)) if base is None else jnp.asarray(base)
+    e = jnp.zeros_like(base).at[channel].set(1.0)
+    return base + amplitude * e * (t >= t_on)
+
+
+def doublet_input(t, *, t_on=1.0, width=1.0, amplitude=1.0 * DEG, channel=0, base=None):
+    """Doublet on one input channel: +amplitude for ``width`` s from ``t_on``, then -amplitude
+    for ``width`` s, then back to ``base`` (ours, units as ``step_input``)."""
+    base = jnp.zeros((2,)) if base is None else jnp.asarray(base)
+    e = jnp.zeros_like(base).at[channel].set(1.0)
+    s = jnp.where((t >= t_on) & (t < t_on + width), 1.0, 0.0)
+    s = s - jnp.where((t >= t_on + width) & (t < t_on + 2 * width), 1.0, 0.0)
+    return base + amplitude * e * s
+
