@@ -1,0 +1,487 @@
+"""The vehicle: one immutable, differentiable parameter pytree (SPEC sections 4, 5, 7, 11).
+
+Frames (SPEC section 1): the geometry frame has its origin at the nose tip, xi measured aft along
+the body reference line and zeta positive down. Body axes (forces) have x forward, z down, about
+the centre of gravity. All lengths are ft, angles rad, per unit span.
+
+Provenance tags: [paper] the paper, [lit] literature-quoted value for the Bolender-Doman
+vehicle (not verified against the original table), [parker] Parker et al. 2007, [ours] a choice
+of this project (reason in docs/model.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import units
+from .._validate import _fmt, is_concrete
+
+
+# Quoted literature values that this model does not use literally (see docs/model.md).
+TAU_2_QUOTED_DEG = 14.342  # deg, aftbody angle relative to the upper surface [lit]; the outline
+#                            closure of the other [lit] values gives 14.41 deg, which we use.
+A_N_QUOTED = 6.35  # internal nozzle exit/inlet area ratio [lit]; A_n*h_i = 22 ft does not fit the
+#                    outline (SPEC section 7), so the default nozzle is our geometric reading.
+
+_CALIBRATED_JSON = os.path.join(os.path.dirname(__file__), "calibrated_vehicle.json")
+
+
+@dataclasses.dataclass(frozen=True)
+class Options:
+    """Static model switches (they change the computation graph).
+
+    Attributes:
+        viscous: include Eckert reference-temperature skin friction (paper section 2.2.3).
+        unsteady: include linear piston-theory terms from the structural motion (paper 2.2.2).
+        friction: ``"turbulent"`` (Schultz-Grunow, default) or ``"laminar"`` (Blasius) local C_f.
+        rigid_rate_piston: add the rigid pitch-rate normal velocity Q x r to the piston terms
+            (off by default: the paper's model has no such term, SPEC section 6.2).
+        n_nodes: Gauss-Legendre nodes per surface (static) [ours].
+    """
+
+    viscous: bool = True
+    unsteady: bool = True
+    friction: str = "turbulent"
+    rigid_rate_piston: bool = False
+    n_nodes: int = 16
+
+    def __post_init__(self):
+        if self.friction not in ("turbulent", "laminar"):
+            raise ValueError(
+                f"options.friction={self.friction!r} is not one of 'turbulent', 'laminar'"
+            )
+        if int(self.n_nodes) < 2:
+            raise ValueError(f"options.n_nodes={self.n_nodes} must be >= 2")
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+class Vehicle(eqx.Module):
+    """The flexible hypersonic vehicle as a differentiable pytree.
+
+    Every array field is differentiable (``eqx.filter_grad`` w.r.t. the whole vehicle works);
+    ``options`` is static. Build with `literature_vehicle` / `calibrated_vehicle` or change a
+    field with ``eqx.tree_at`` / `apply_overrides`.
+
+    Attributes:
+        L: total length [ft] [lit 100]. Must equal L_f + L_n + L_a (outline closure).
+        L_f: forebody length, nose to inlet [ft] [lit 47].
+        L_n: engine/nacelle length [ft] [lit 20].
+        L_a: aftbody length [ft] [lit 33].
+        tau_1U: upper surface angle to the body reference line [rad] [lit 3 deg] (paper's tau_1).
+        tau_1L: lower forebody angle [rad] [lit 6.2 deg] (paper's tau_2). The aftbody angle
+            tau_2 (paper's tau_3) is *derived* from outline closure (14.41 deg at the defaults;
+            the quoted 14.342 deg is `TAU_2_QUOTED_DEG`), see `geometry`.
+        h_i: inlet height, body to cowl lip [ft] [lit 3.5].
+        m: mass per unit span [slug/ft] [parker 300].
+        Iyy: pitch inertia per unit span about the CG [slug ft^2/ft] [parker 5.0e5].
+        x_cg: CG position, distance aft of the nose [ft] [ours].
+        z_cg: CG position below the reference line (zeta) [ft] [ours].
+        x_hinge: elevator hinge (leading edge) aft of the nose [ft] [ours].
+        z_hinge: elevator hinge below the reference line [ft] [ours].
+        c_e: elevator chord [ft] [ours].
+        eta_c: combustion efficiency [-] [ours].
+        f_st: stoichiometric fuel/air mass ratio, H2-air [-] [lit 0.0291].
+        H_f: fuel heating value [BTU/lbm] [lit 51,500].
+        A_d: diffuser exit/inlet area ratio [-] [lit 1.0].
+        A_n: internal nozzle exit/inlet area ratio [-] [ours 1.0; quoted 6.35 = `A_N_QUOTED`
+            cannot fit the outline]. The nozzle exit height is A_d*A_n*h_i and sets the nacelle
+            underside slope.
+        h_thrust: depth of the thrust line below the body surface at the engine (zeta of the
+            inlet top plus this) [ft] [ours: mid-duct, h_i/2].
+        beam: the structure (`jaxhsv.structure.Beam`).
+        zeta: structural damping ratios of the three elastic modes [-] [lit 0.02].
+        S_ref: reference area per unit span for coefficients [ft^2/ft] [parker 17].
+        c_ref: reference chord [ft] [parker 17].
+        z_T: thrust moment arm used by the curve-fit models [ft] [parker 8.36].
+        T_wall: wall temperature for Eckert's method [degR] [ours 2000].
+        options: static `Options`.
+    """
+
+    L: jax.Array
+    L_f: jax.Array
+    L_n: jax.Array
+    L_a: jax.Array
+    tau_1U: jax.Array
+    tau_1L: jax.Array
+    h_i: jax.Array
+    m: jax.Array
+    Iyy: jax.Array
+    x_cg: jax.Array
+    z_cg: jax.Array
+    x_hinge: jax.Array
+    z_hinge: jax.Array
+    c_e: jax.Array
+    eta_c: jax.Array
+    f_st: jax.Array
+    H_f: jax.Array
+    A_d: jax.Array
+    A_n: jax.Array
+    h_thrust: jax.Array
+    beam: eqx.Module
+    zeta: jax.Array
+    S_ref: jax.Array
+    c_ref: jax.Array
+    z_T: jax.Array
+    T_wall: jax.Array
+    options: Options = eqx.field(static=True, default=Options())
+
+    def __check_init__(self):
+        # Only concrete vehicles are checked: under jit the fields are tracers (and tree_at /
+        # unflatten never call this anyway).
+        if is_concrete(self):
+            validate(self)
+
+
+# Names of the scalar fields that must be strictly positive, with a description for messages.
+_POSITIVE = {
+    "L": "total length [ft]",
+    "L_f": "forebody length [ft]",
+    "L_n": "nacelle length [ft]",
+    "L_a": "aftbody length [ft]",
+    "h_i": "inlet height [ft]",
+    "m": "mass per span [slug/ft]",
+    "Iyy": "pitch inertia [slug ft^2/ft]",
+    "c_e": "elevator chord [ft]",
+    "f_st": "stoichiometric ratio [-]",
+    "H_f": "heating value [BTU/lbm]",
+    "A_d": "diffuser area ratio [-]",
+    "A_n": "nozzle area ratio [-]",
+    "S_ref": "reference area [ft^2/ft]",
+    "c_ref": "reference chord [ft]",
+    "T_wall": "wall temperature [degR]",
+}
+
+
+def _scalar(v, name):
+    a = np.asarray(v, dtype=float)
+    if a.shape != ():
+        raise ValueError(f"vehicle.{name} must be a scalar; got shape {a.shape}")
+    if not np.isfinite(a):
+        raise ValueError(f"vehicle.{name}={float(a)} must be finite")
+    return float(a)
+
+
+def _point_in_polygon(px, py, poly):
+    """Even-odd rule point-in-polygon test (NumPy, concrete values only)."""
+    inside = False
+    n = len(poly)
+    for i in range(n):
+        x1, y1 = poly[i]
+        x2, y2 = poly[(i + 1) % n]
+        if (y1 > py) != (y2 > py):
+            xc = x1 + (py - y1) * (x2 - x1) / (y2 - y1)
+            if px < xc:
+                inside = not inside
+    return inside
+
+
+def validate(vehicle: Vehicle) -> Vehicle:
+    """Check a concrete vehicle and raise ``ValueError`` naming the first bad parameter.
+
+    Checks: positive lengths, mass, inertia, areas and temperatures; angles in (0, 30) deg;
+    0 < eta_c <= 1; zeta of shape (3,) and >= 0; the outline closes (L_f + L_n + L_a = L to
+    1e-9 relative); the aftbody rises aft (closure angle in (0, 60) deg); the CG lies inside the
+    outline; the elevator hinge lies aft of the inlet; the beam length (if it has one) equals L
+    and its mass/stiffness leaves are positive. Tracer-valued vehicles are returned unchecked.
+
+    Args:
+        vehicle: the `Vehicle`.
+
+    Returns:
+        The same vehicle (for chaining).
+
+    Raises:
+        ValueError: naming the parameter, its value and the valid range.
+    """
+    if not is_concrete(vehicle):
+        return vehicle
+    v = {}
+    for name in _POSITIVE:
+        v[name] = _scalar(getattr(vehicle, name), name)
+        if not v[name] > 0:
+            raise ValueError(
+                f"vehicle.{name}={v[name]:.6g} ({_POSITIVE[name]}) must be > 0"
+            )
+    for name in ("tau_1U", "tau_1L"):
+        a = _scalar(getattr(vehicle, name), name)
+        if not 0 < a < 30 * units.DEG:
+            raise ValueError(
+                f"vehicle.{name}={a / units.DEG:.6g} deg is outside the valid range (0, 30) deg"
+            )
+    for name in ("x_cg", "z_cg", "x_hinge", "z_hinge", "h_thrust", "S_ref", "z_T"):
+        _scalar(getattr(vehicle, name), name)
+    eta_c = _scalar(vehicle.eta_c, "eta_c")
+    if not 0 < eta_c <= 1:
+        raise ValueError(f"vehicle.eta_c={eta_c:.6g} is outside the valid range (0, 1]")
+    z = np.asarray(vehicle.zeta, dtype=float)
+    if z.shape != (3,) or not np.all(np.isfinite(z)) or np.any(z < 0):
+        raise ValueError(f"vehicle.zeta={z} must have shape (3,) with finite entries >= 0")
+    tot = v["L_f"] + v["L_n"] + v["L_a"]
+    if abs(tot - v["L"]) > 1e-9 * v["L"]:
+        raise ValueError(
+            f"vehicle outline does not close: L_f + L_n + L_a = {tot:.6g} ft but L = {v['L']:.6g}"
+            " ft (they must be equal)"
+        )
+    g = geometry(vehicle)
+    t2 = float(g.tau_2)
+    if not 0 < t2 < 60 * units.DEG:
+        raise ValueError(
+            f"vehicle geometry gives an aftbody closure angle tau_2={t2 / units.DEG:.6g} deg "
+            "outside (0, 60) deg; check tau_1U, tau_1L, L_a, h_i, A_n"
+        )
+    h_e = float(g.h_exit)
+    poly = np.asarray(g.outline_geo)
+    xc, zc = float(vehicle.x_cg), float(vehicle.z_cg)
+    if not _point_in_polygon(xc, zc, [tuple(p) for p in poly]):
+        raise ValueError(
+            f"vehicle CG (x_cg={xc:.6g} ft, z_cg={zc:.6g} ft) lies outside the body outline"
+        )
+    if not float(vehicle.x_hinge) > v["L_f"]:
+        raise ValueError(
+            f"vehicle.x_hinge={float(vehicle.x_hinge):.6g} ft must be aft of the inlet "
+            f"(> L_f = {v['L_f']:.6g} ft)"
+        )
+    if not h_e > 0:
+        raise ValueError(f"vehicle nozzle exit height A_d*A_n*h_i={h_e:.6g} ft must be > 0")
+    beam = vehicle.beam
+    bl = getattr(beam, "length", getattr(beam, "L", None))
+    if bl is not None and is_concrete(bl) and np.ndim(bl) == 0:
+        if abs(float(bl) - v["L"]) > 1e-9 * v["L"]:
+            raise ValueError(
+                f"vehicle.beam length {float(bl):.6g} ft must equal vehicle.L = {v['L']:.6g} ft"
+            )
+    for name, strict in (("mass_per_length", True), ("ei", True), ("point_masses", False)):
+        leaf = getattr(beam, name, None)
+        if leaf is None or not eqx.is_array(leaf):
+            continue
+        a = np.asarray(leaf, dtype=float)
+        if np.any(~np.isfinite(a)) or np.any(a <= 0 if strict else a < 0):
+            rel = ">" if strict else ">="
+            raise ValueError(f"vehicle.beam.{name}={_fmt(a)} must be finite and {rel} 0")
+    return vehicle
+
+
+class DerivedGeometry(eqx.Module):
+    """Geometry derived from a `Vehicle` by `geometry` (all differentiable).
+
+    Points are (xi, zeta) in the geometry frame [ft]. Surfaces are straight panels; for each,
+    ``start``/``end`` (leading/trailing edge), ``length`` [ft], outward normal ``normal`` and aft
+    tangent ``tangent`` in body axes (x forward, z down), ``centroid`` relative to the CG in body
+    axes [ft].
+
+    Attributes:
+        nose, inlet, cowl, exit_low, exit_top, tail: outline points (geometry frame) [ft].
+        outline_geo: (6, 2) closed polygon nose -> inlet -> cowl -> exit_low -> exit_top -> tail.
+        tau_2: derived aftbody lower-surface angle relative to the upper surface [rad].
+        theta_a: aftbody surface angle to the body reference line (= tau_1U + tau_2) [rad].
+        eps_n: nacelle underside slope, positive when the floor descends aft [rad].
+        h_exit: internal nozzle exit height A_d*A_n*h_i [ft].
+        z_thrust: thrust line below the CG (body z) [ft].
+        surfaces: dict name -> dict(start, end, length, normal, tangent, centroid).
+    """
+
+    nose: jax.Array
+    inlet: jax.Array
+    cowl: jax.Array
+    exit_low: jax.Array
+    exit_top: jax.Array
+    tail: jax.Array
+    outline_geo: jax.Array
+    tau_2: jax.Array
+    theta_a: jax.Array
+    eps_n: jax.Array
+    h_exit: jax.Array
+    z_thrust: jax.Array
+    surfaces: dict
+
+    @property
+    def outline(self):
+        return self.outline_geo
+
+
+SURFACES = ("upper", "forebody", "nacelle", "aftbody")
+
+
+def to_body(vehicle, pts):
+    """Geometry-frame points (..., 2) [ft] -> body axes relative to the CG (x fwd, z down)."""
+    pts = jnp.asarray(pts)
+    return jnp.stack([vehicle.x_cg - pts[..., 0], pts[..., 1] - vehicle.z_cg], axis=-1)
+
+
+def _panel(vehicle, start, end, outward_sign):
+    d = end - start
+    length = jnp.sqrt(jnp.sum(d * d))
+    tg = d / length  # geometry-frame aft tangent
+    tangent = jnp.stack([-tg[0], tg[1]])  # body axes
+    # Outward normal: rotate the body tangent by +-90 deg; sign chosen per surface.
+    normal = outward_sign * jnp.stack([tangent[1], -tangent[0]])
+    centroid = to_body(vehicle, 0.5 * (start + end))
+    return dict(start=start, end=end, length=length, normal=normal, tangent=tangent,
+                centroid=centroid)
+
+
+def geometry(vehicle: Vehicle) -> DerivedGeometry:
+    """Derived outline and panels of a vehicle (pure, differentiable in every parameter).
+
+    Outline reading [ours, docs/model.md]: nose (0, 0); upper surface straight to the tail at
+    (L, -L tan tau_1U); lower forebody to the inlet top (L_f, L_f tan tau_1L); the duct top wall
+    continues level to the nozzle exit top (L_f + L_n, same zeta); the cowl lip is h_i below the
+    inlet top; the nacelle underside runs straight from the cowl lip to the nozzle exit bottom,
+    A_d*A_n*h_i below the duct top (level at the defaults); the aftbody runs from the nozzle exit
+    top to the tail, its angle tau_2 to the upper surface follows from closure (14.41 deg at the
+    SPEC section 4 defaults; the quoted 14.342 deg is kept as TAU_2_QUOTED_DEG).
+
+    Args:
+        vehicle: the `Vehicle`.
+
+    Returns:
+        `DerivedGeometry`.
+    """
+    L, L_f, L_n = vehicle.L, vehicle.L_f, vehicle.L_n
+    x_e = L_f + L_n
+    tail_x = x_e + vehicle.L_a
+    z_f = L_f * jnp.tan(vehicle.tau_1L)
+    zero = jnp.zeros_like(z_f)
+    nose = jnp.stack([zero, zero])
+    inlet = jnp.stack([L_f, z_f])
+    cowl = jnp.stack([L_f, z_f + vehicle.h_i])
+    h_exit = vehicle.A_d * vehicle.A_n * vehicle.h_i
+    exit_low = jnp.stack([x_e, z_f + h_exit])
+    exit_top = jnp.stack([x_e, z_f])
+    tail = jnp.stack([tail_x, -tail_x * jnp.tan(vehicle.tau_1U)])
+    del L
+    theta_a = jnp.arctan2(exit_top[1] - tail[1], tail[0] - exit_top[0])
+    tau_2 = theta_a - vehicle.tau_1U
+    eps_n = jnp.arctan2(exit_low[1] - cowl[1], exit_low[0] - cowl[0])
+    surfaces = {
+        "upper": _panel(vehicle, nose, tail, -1.0),
+        "forebody": _panel(vehicle, nose, inlet, 1.0),
+        "nacelle": _panel(vehicle, cowl, exit_low, 1.0),
+        "aftbody": _panel(vehicle, exit_top, tail, 1.0),
+    }
+    z_thrust = z_f + vehicle.h_thrust - vehicle.z_cg
+    outline = jnp.stack([nose, inlet, cowl, exit_low, exit_top, tail])
+    return DerivedGeometry(nose=nose, inlet=inlet, cowl=cowl, exit_low=exit_low,
+                           exit_top=exit_top, tail=tail, outline_geo=outline, tau_2=tau_2,
+                           theta_a=theta_a, eps_n=eps_n, h_exit=h_exit, z_thrust=z_thrust,
+                           surfaces=surfaces)
+
+
+def _defaults():
+    D = units.DEG
+    return dict(
+        L=100.0, L_f=47.0, L_n=20.0, L_a=33.0,  # [lit]
+        tau_1U=3.0 * D, tau_1L=6.2 * D, h_i=3.5,  # [lit]
+        m=300.0, Iyy=5.0e5,  # [parker]
+        x_cg=55.0, z_cg=1.0,  # [ours]
+        x_hinge=85.0, z_hinge=9.0, c_e=15.0,  # [ours]
+        eta_c=0.9, f_st=0.0291, H_f=51500.0,  # eta_c [ours]; f_st, H_f [lit]
+        A_d=1.0, A_n=1.0, h_thrust=1.75,  # A_d [lit]; A_n, h_thrust [ours]
+        zeta=(0.02, 0.02, 0.02),  # [lit]
+        S_ref=17.0, c_ref=17.0, z_T=8.36,  # [parker]
+        T_wall=2000.0,  # [ours]
+    )
+
+
+def make_vehicle(beam, options: Options | None = None, **overrides) -> Vehicle:
+    """Build a `Vehicle` from the defaults of `literature_vehicle` with keyword overrides.
+
+    Args:
+        beam: a `jaxhsv.structure.Beam`.
+        options: static `Options` (default `Options()`).
+        **overrides: any scalar field of `Vehicle` (units as in its docstring).
+
+    Returns:
+        A validated `Vehicle` (ValueError naming the parameter if invalid).
+    """
+    kw = _defaults()
+    unknown = set(overrides) - set(kw)
+    if unknown:
+        raise ValueError(f"unknown vehicle parameter(s): {sorted(unknown)}")
+    kw.update(overrides)
+    kw = {k: _f(val) for k, val in kw.items()}
+    return Vehicle(beam=beam, options=options or Options(), **kw)
+
+
+def literature_vehicle(options: Options | None = None) -> Vehicle:
+    """The literature vehicle: SPEC section 4 defaults, `literature_beam()`, our documented
+    choices for what the literature does not give (CG, elevator, eta_c, T_wall, A_n, thrust line).
+
+    Args:
+        options: static `Options` (default: all effects on, turbulent friction).
+
+    Returns:
+        `Vehicle` (float arrays in JAX's default float dtype at call time).
+    """
+    from ..structure import literature_beam
+
+    return make_vehicle(literature_beam(), options)
+
+
+def _get_path(obj, path):
+    for part in path.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def apply_overrides(vehicle: Vehicle, params: dict) -> Vehicle:
+    """Return a new vehicle with the fields named by dotted paths replaced.
+
+    Args:
+        vehicle: the `Vehicle`.
+        params: ``{"x_cg": 54.0, "beam.EI": [...], ...}``; each value must have the shape of the
+            field it replaces.
+
+    Returns:
+        A new, validated `Vehicle` (``eqx.tree_at``).
+
+    Raises:
+        ValueError: unknown path, shape mismatch, or an invalid resulting vehicle.
+    """
+    for path, value in params.items():
+        try:
+            old = _get_path(vehicle, path)
+        except AttributeError as exc:
+            raise ValueError(f"unknown vehicle parameter path {path!r}") from exc
+        if not eqx.is_array(old):
+            raise ValueError(f"vehicle parameter {path!r} is not an array field")
+        new = jnp.asarray(value, dtype=old.dtype)
+        if new.shape != old.shape:
+            raise ValueError(
+                f"override {path!r} has shape {new.shape}, the field has shape {old.shape}"
+            )
+        vehicle = eqx.tree_at(lambda v, p=path: _get_path(v, p), vehicle, new)
+    return validate(vehicle)
+
+
+def calibrated_vehicle(options: Options | None = None, path: str | None = None) -> Vehicle:
+    """The paper-calibrated vehicle: the literature vehicle with `calibrated_beam()` and then the
+    overrides of ``jaxhsv/vehicle/calibrated_vehicle.json`` if that file exists (written by the
+    trim calibration, format ``{"parameters": {"<dotted.path>": value}, "provenance": {...}}``).
+
+    Args:
+        options: static `Options`.
+        path: alternative JSON file (default the committed one).
+
+    Returns:
+        `Vehicle`. Calibration is not validation: see SPEC section 11.
+    """
+    from ..structure import calibrated_beam
+
+    veh = make_vehicle(calibrated_beam(), options)
+    path = _CALIBRATED_JSON if path is None else path
+    if os.path.exists(path):
+        with open(path) as f:
+            data = json.load(f)
+        veh = apply_overrides(veh, data.get("parameters", {}))
+    return veh
