@@ -1,0 +1,1 @@
+"""Report generation for `jaxhsv reproduce` (depends on everything; nothing depends on it)."""
