@@ -1,0 +1,138 @@
+"""Isentropic flow of a calorically perfect gas (NACA Report 1135, eqs. 43-45 and 80)."""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .._safe import double_where
+from .._validate import check_range
+from ._common import as_float, check_gamma, implicit_inverse
+
+
+class IsentropicRatios(eqx.Module):
+    """Static-to-stagnation ratios and the area ratio at Mach ``M``.
+
+    Attributes:
+        T_T0: T/T0 [-].
+        p_p0: p/p0 [-].
+        rho_rho0: rho/rho0 [-].
+        A_Astar: A/A* [-] (inf at M = 0).
+    """
+
+    T_T0: jax.Array
+    p_p0: jax.Array
+    rho_rho0: jax.Array
+    A_Astar: jax.Array
+
+
+def _area_ratio(M, gamma):
+    """A/A* (NACA 1135 eq. 80), no checks; M > 0."""
+    gm1 = gamma - 1.0
+    gp1 = gamma + 1.0
+    return (2.0 / gp1 * (1.0 + 0.5 * gm1 * M * M)) ** (0.5 * gp1 / gm1) / M
+
+
+@jax.jit
+def _isentropic(M, gamma):
+    M, gamma = as_float(M, gamma)
+    ok = M >= 0
+    gm1 = gamma - 1.0
+    T_T0 = 1.0 / (1.0 + 0.5 * gm1 * M * M)
+    p_p0 = T_T0 ** (gamma / gm1)
+    rho_rho0 = T_T0 ** (1.0 / gm1)
+    pos = M > 0
+    Ms = double_where(pos, M, 1.0)
+    A = jnp.where(pos, _area_ratio(Ms, gamma), jnp.inf)
+    nan = lambda x: jnp.where(ok, x, jnp.nan)
+    return IsentropicRatios(T_T0=nan(T_T0), p_p0=nan(p_p0), rho_rho0=nan(rho_rho0), A_Astar=nan(A))
+
+
+def isentropic(M, gamma=1.4):
+    """Isentropic ratios T/T0, p/p0, rho/rho0 and A/A* of a calorically perfect gas.
+
+    T/T0 = (1 + (gamma-1)/2 M^2)^-1, p/p0 = (T/T0)^(gamma/(gamma-1)),
+    rho/rho0 = (T/T0)^(1/(gamma-1)),
+    A/A* = (1/M) [2/(gamma+1) (1 + (gamma-1)/2 M^2)]^((gamma+1)/(2(gamma-1))).
+
+    Args:
+        M: Mach number [-], M >= 0 (subsonic and supersonic). Any shape.
+        gamma: ratio of specific heats [-], > 1.
+
+    Returns:
+        :class:`IsentropicRatios` (dtype of ``M``). Under jit, M < 0 gives NaN.
+
+    Raises:
+        ValueError: concrete ``M`` non-finite or < 0, or ``gamma`` <= 1.
+
+    References:
+        NACA Report 1135 (Ames Research Staff, 1953), eqs. 43, 44, 45, 80.
+    """
+    check_range("M", M, 0.0, None)
+    check_gamma(gamma)
+    return _isentropic(M, gamma)
+
+
+def _solve_area_ratio(A, gamma):
+    """Supersonic root of A/A*(M) = A by Newton on g(x) = log(A/A*) with x = log M [ours].
+
+    g is convex and increasing for x > 0 (its second derivative is (gamma+1) M^2/(1+b M^2)^2,
+    b = (gamma-1)/2), so every Newton step lands at or above the root and the iterates then
+    decrease monotonically to it. The start is x0 = min(x_quad, x_big): x_quad =
+    sqrt((gamma+1) log A/2) from the curvature 4/(gamma+1) at M = 1 (a lower bound, because the
+    curvature decreases) and x_big from the large-M asymptote A ~ ((gamma-1)/(gamma+1))^k M^(2k-1),
+    k = (gamma+1)/(2(gamma-1)) (an upper bound).
+    """
+    gm1 = gamma - 1.0
+    gp1 = gamma + 1.0
+    k = 0.5 * gp1 / gm1
+    target = jnp.log(jnp.maximum(A, 1.0))
+    x_quad = jnp.sqrt(0.5 * gp1 * target)
+    x_big = (target - k * jnp.log(gm1 / gp1)) / (2.0 * k - 1.0)
+    x0 = jnp.minimum(x_quad, x_big)
+    tiny = jnp.finfo(A.dtype).tiny
+
+    def g(x):
+        return jnp.log(_area_ratio(jnp.exp(x), gamma))
+
+    def body(_, x):
+        gx, dg = jax.jvp(g, (x,), (jnp.ones_like(x),))
+        step = (gx - target) / jnp.maximum(dg, tiny)
+        return jnp.maximum(x - step, 0.0)
+
+    return jnp.exp(jax.lax.fori_loop(0, 25, body, x0))
+
+
+_mach_from_area_ratio = implicit_inverse(_area_ratio, _solve_area_ratio)
+
+
+def mach_from_area_ratio(A_Astar, gamma=1.4):
+    """Supersonic Mach number with a given area ratio A/A* (inverse of NACA 1135 eq. 80).
+
+    Solved by a fixed number of Newton steps on log(A/A*) versus log M inside ``lax``; the
+    derivative is exact (implicit function theorem, ``jax.custom_jvp``).
+
+    Args:
+        A_Astar: area ratio [-], >= 1. Any shape.
+        gamma: ratio of specific heats [-], > 1.
+
+    Returns:
+        M >= 1 [-] (dtype of ``A_Astar``). Under jit, A/A* < 1 gives NaN. At A/A* = 1 the
+        derivative is infinite (the sonic throat), as it is physically.
+
+    Raises:
+        ValueError: concrete ``A_Astar`` non-finite or < 1, or ``gamma`` <= 1.
+
+    References:
+        NACA Report 1135, eq. 80 (inverted numerically) [ours for the method].
+    """
+    check_range("A_Astar", A_Astar, 1.0, None)
+    check_gamma(gamma)
+    return _mach_from_area_ratio_free(A_Astar, gamma)
+
+
+@jax.jit
+def _mach_from_area_ratio_free(A, gamma):
+    A, gamma = as_float(A, gamma)
+    ok = A >= 1
+    As = double_where(ok, A, 2.0)
+    return jnp.where(ok, _mach_from_area_ratio(As, gamma), jnp.nan)
