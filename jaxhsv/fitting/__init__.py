@@ -1,1 +1,15 @@
-"""jaxhsv.fitting."""
+"""Least-squares fitting of the control-oriented curve fits (paper eq. 30) and goodness of fit.
+
+See docs/data.md. ``fit`` (optax or exact), ``goodness_of_fit``, the term libraries
+(``PAPER_TERMS``, ``parse_term``, ``design_matrix``) and ``compare`` (fitted vs paper).
+"""
+
+from ..models.com import CoefficientSet as CoefficientSet
+from .lsq import FitError as FitError, fit as fit, goodness_of_fit as goodness_of_fit
+from .terms import (
+    FORCES as FORCES,
+    PAPER_TERMS as PAPER_TERMS,
+    design_matrix as design_matrix,
+    paper_terms as paper_terms,
+    parse_term as parse_term,
+)
