@@ -50,15 +50,9 @@ class Modes(eqx.Module):
         return self.coeffs.shape[-1]
 
     def _eval(self, xi, deriv):
-        dt = self.coeffs.dtype
-        xi = jnp.asarray(xi, dtype=jnp.result_type(xi, dt))  # weak Python scalars keep dt
-        u = xi / self.length
-        tol = 1e-6  # relative slack at the ends for rounding in callers' xi (ours)
-        inside = (u >= -tol) & (u <= 1.0 + tol)
-        us = jnp.where(inside, u, 0.5)  # double where: no overflow of exp(b (u - 1)) outside
-        vals = basis_jax(us, self.n_basis, deriv) @ self.coeffs.astype(us.dtype)
-        vals = vals / self.length**deriv
-        return jnp.where(inside[..., None], vals, jnp.nan)
+        # cast outside jit: a Python float would otherwise be a static (recompiling) argument
+        xi = jnp.asarray(xi, dtype=jnp.result_type(xi, self.coeffs.dtype))
+        return _eval_modes(self, xi, deriv)
 
     def phi(self, xi):
         """Mode shapes phi_i(xi) [(slug/ft)^-1/2] (deflection positive down per unit eta_i).
@@ -108,6 +102,17 @@ class Modes(eqx.Module):
             _validate.check_shape("eta", eta, (None,) * (eta.ndim - 1) + (self.n_modes,))
             _validate.check_finite("eta", eta)
         return eta @ self.Phi1.astype(eta.dtype), eta @ self.Phi2.astype(eta.dtype)
+
+
+@eqx.filter_jit
+def _eval_modes(md, xi, deriv):
+    u = xi / md.length
+    tol = 1e-6  # relative slack at the ends for rounding in callers' xi (ours)
+    inside = (u >= -tol) & (u <= 1.0 + tol)
+    us = jnp.where(inside, u, 0.5)  # double where: no overflow of exp(b (u - 1)) outside
+    vals = basis_jax(us, md.n_basis, deriv) @ md.coeffs.astype(us.dtype)
+    vals = vals / md.length**deriv
+    return jnp.where(inside[..., None], vals, jnp.nan)
 
 
 def _is_floating(x):
