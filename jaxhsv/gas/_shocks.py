@@ -3,7 +3,7 @@
 Normal shock: NACA Report 1135 eqs. 93-100 (Rankine-Hugoniot). Oblique shock: the weak branch of
 the theta-beta-M relation from the closed-form (trigonometric) root of the cubic in sin^2(beta)
 (NACA 1135 eq. 150; Thompson 1950; Hartley, Brandis & Mossayebi 1991), polished by Newton steps
-on the explicit theta(beta) relation (NACA 1135 eq. 138), with exact derivatives by the implicit
+on the theta-beta-M relation in y = M1^2 sin^2 beta - 1 (NACA 1135 eq. 138), with exact derivatives by the implicit
 function theorem (custom_jvp). The maximum deflection is the closed form of NACA 1135 eq. 168.
 """
 
@@ -224,43 +224,65 @@ def _weak_beta_closed_form(M1, theta, gamma):
     return jnp.arcsin(jnp.sqrt(x))
 
 
-_N_POLISH = 2  # Newton steps on theta(beta) after the closed form [ours]: restores full
-# precision near theta = 0, where the weak and the spurious root of the cubic meet (a double
-# root, so the closed form alone is only sqrt(eps) accurate there).
+def _y_star(M1, gamma):
+    """y* = M1^2 sin^2 beta* - 1 at maximum deflection (NACA 1135 eq. 168)."""
+    return jnp.maximum(M1 * M1 * _sin2_beta_star(M1, gamma) - 1.0, 0.0)
 
 
-def _weak_beta_solve(M1, theta, gamma):
-    mu = jnp.arcsin(1.0 / M1)
-    bstar = _beta_star(M1, gamma)
-    beta = jnp.clip(_weak_beta_closed_form(M1, theta, gamma), mu, bstar)
-    tiny = jnp.finfo(beta.dtype).tiny
-    for _ in range(_N_POLISH):  # a fixed, tiny number of steps: unrolled on purpose
-        th, dth = jax.jvp(lambda bb: _theta_of_beta(bb, M1, gamma), (beta,), (jnp.ones_like(beta),))
-        step = (th - theta) / jnp.maximum(dth, tiny)
-        # accept only small corrections (near detachment dtheta/dbeta -> 0)
-        step = jnp.where(jnp.abs(step) < 1e-3, step, 0.0)
-        beta = jnp.clip(beta - step, mu, bstar)
-    return beta
+def _H(y, M1, theta, gamma):
+    """Residual of the theta-beta-M relation in y = Mn1^2 - 1 = M1^2 sin^2 beta - 1 [ours].
+
+    tan(theta) = 2 y sqrt((M^2-1-y)/(1+y)) / ((gamma+1) M^2 - 2 y) is NACA 1135 eq. 138
+    rewritten with sin^2 beta = (1+y)/M^2. H = 2 y sqrt((M^2-1-y)/(1+y)) - tan(theta)((gamma+1)
+    M^2 - 2y) is concave in y on [0, M^2-1] and, unlike the cubic, has the weak root as a
+    *simple* root at theta = 0 (y = 0, H_y = 2 sqrt(M^2-1)) and no spurious root: it is
+    well conditioned in every precision, with no cancellation in M^2 sin^2 beta - 1.
+    """
+    m = M1 * M1 - 1.0
+    q = jnp.sqrt(jnp.maximum(m - y, 0.0) / (1.0 + y))
+    return 2.0 * y * q - jnp.tan(theta) * ((gamma + 1.0) * M1 * M1 - 2.0 * y)
+
+
+_N_NEWTON = 8  # Newton steps on H after the closed form [ours]. The closed-form root is only
+# sqrt(eps) accurate near theta = 0 (where the weak and the spurious root of the cubic merge into
+# a double root) and near detachment (weak and strong merge); H has a simple root at theta = 0.
+# H is concave, so Newton started *left* of the weak root converges monotonically. We therefore
+# start a margin of 8 sqrt(eps)(1 + y*) below the closed-form root (more than its error), which
+# makes the iteration safe in float32 as well as float64.
+
+
+def _weak_y_solve(M1, theta, gamma):
+    ystar = _y_star(M1, gamma)
+    beta0 = _weak_beta_closed_form(M1, theta, gamma)
+    margin = 8.0 * jnp.sqrt(jnp.finfo(ystar.dtype).eps) * (1.0 + ystar)
+    y = jnp.clip(M1 * M1 * jnp.sin(beta0) ** 2 - 1.0 - margin, 0.0, ystar)
+    tiny = jnp.finfo(y.dtype).tiny
+    for _ in range(_N_NEWTON):  # a fixed, small number of steps: unrolled on purpose
+        h, dh = jax.jvp(lambda yy: _H(yy, M1, theta, gamma), (y,), (jnp.ones_like(y),))
+        # dh -> 0 only at detachment (then the iterate is already at the double root)
+        step = jnp.where(dh > tiny, h / jnp.where(dh > tiny, dh, 1.0), 0.0)
+        y = jnp.clip(y - step, 0.0, ystar)
+    return y
 
 
 @jax.custom_jvp
-def _weak_beta(M1, theta, gamma):
-    return _weak_beta_solve(
+def _weak_y(M1, theta, gamma):
+    return _weak_y_solve(
         jax.lax.stop_gradient(M1), jax.lax.stop_gradient(theta), jax.lax.stop_gradient(gamma)
     )
 
 
-@_weak_beta.defjvp
-def _weak_beta_jvp(primals, tangents):
-    # Implicit differentiation of theta(beta, M1, gamma) = theta: the root is simple everywhere
-    # on the attached weak branch, including theta = 0 (beta = Mach angle), so dbeta is finite
-    # there; it becomes infinite only at detachment, where d theta/d beta = 0.
+@_weak_y.defjvp
+def _weak_y_jvp(primals, tangents):
+    # Implicit differentiation of H(y; M1, theta, gamma) = 0: H_y = 2 sqrt(M^2-1) > 0 at
+    # theta = 0, so dy is finite there (the one-sided derivative at theta = 0+); it becomes
+    # infinite only at detachment, where H_y = 0, as the physics says.
     M1, theta, gamma = primals
     dM, dth, dg = tangents
-    beta = _weak_beta(M1, theta, gamma)
-    _, f_b = jax.jvp(lambda b: _theta_of_beta(b, M1, gamma), (beta,), (jnp.ones_like(beta),))
-    _, f_rest = jax.jvp(lambda m, g: _theta_of_beta(beta, m, g), (M1, gamma), (dM, dg))
-    return beta, (dth - f_rest) / f_b
+    y = _weak_y(M1, theta, gamma)
+    _, H_y = jax.jvp(lambda yy: _H(yy, M1, theta, gamma), (y,), (jnp.ones_like(y),))
+    _, H_rest = jax.jvp(lambda m, t, g: _H(y, m, t, g), (M1, theta, gamma), (dM, dth, dg))
+    return y, -H_rest / H_y
 
 
 @jax.jit
@@ -274,9 +296,17 @@ def _oblique_unchecked(M1, theta, gamma):
     attached = (theta >= 0) & (theta <= thmax)
     valid = finite & supersonic & attached
     ths = double_where(valid, theta, 0.0)
-    beta = _weak_beta(Ms, ths, gamma)
-    Mn1 = Ms * jnp.sin(beta)
-    Mn2, p, rho, T, p0 = _normal_shock_ratios(Mn1, gamma)
+    y = _weak_y(Ms, ths, gamma)
+    Mn1 = jnp.sqrt(1.0 + y)
+    beta = jnp.arcsin(Mn1 / Ms)
+    gm1 = gamma - 1.0
+    gp1 = gamma + 1.0
+    # normal-shock relations at Mn1 written in y = Mn1^2 - 1 (no cancellation near theta = 0)
+    p = 1.0 + 2.0 * gamma / gp1 * y
+    rho = gp1 * (1.0 + y) / (gm1 * (1.0 + y) + 2.0)
+    T = p / rho
+    Mn2 = jnp.sqrt((gm1 * (1.0 + y) + 2.0) / (2.0 * gamma * (1.0 + y) - gm1))
+    p0 = jnp.exp((gamma * jnp.log(rho) - jnp.log(p)) / gm1)
     M2 = Mn2 / jnp.sin(beta - ths)
     regime = regime_or(
         (~finite, Regime.NONFINITE_INPUT),
@@ -300,9 +330,10 @@ def oblique_shock(M1, theta, gamma=1.4):
     """Weak attached oblique shock for a flow deflection ``theta``.
 
     The wave angle is the middle root of the cubic in sin^2 beta (closed form, trigonometric
-    solution), polished by two Newton steps on tan(theta) = 2 cot(beta)(M^2 sin^2 beta - 1)/
-    (M^2 (gamma + cos 2 beta) + 2); derivatives are exact (implicit function theorem). The
-    ratios are the normal-shock relations at M1 sin(beta); M2 = Mn2/sin(beta - theta).
+    solution), polished by eight Newton steps on the theta-beta-M relation written in
+    y = M1^2 sin^2 beta - 1, where the weak root is simple even at theta = 0; derivatives are
+    exact (implicit function theorem). The ratios are the normal-shock relations at
+    Mn1 = sqrt(1 + y) = M1 sin(beta); M2 = Mn2/sin(beta - theta).
 
     Args:
         M1: upstream Mach number [-], > 1. Any shape (broadcast with ``theta``).
