@@ -1,5 +1,6 @@
 """Fitting: planted-coefficient recovery, optax vs exact, wrong terms, invalid samples, stats."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -137,7 +138,7 @@ def test_coefficient_set_json_round_trip(db, tmp_path):
     assert cs2.as_dict() == cs.as_dict() and cs2.stats == cs.stats
     assert cs2.provenance["database"]["sha256"]["C_L"] == db.header["fields"]["C_L"]["sha256"]
     assert cs2.range_dict == cs.range_dict
-    with pytest.raises(Exception):  # immutable
+    with pytest.raises(dataclasses.FrozenInstanceError):  # immutable
         cs.forces = ("C_D",)
     with pytest.raises(ValueError, match="not valid JSON"):
         CoefficientSet.from_json("{")
