@@ -1,0 +1,85 @@
+"""``jaxhsv modes``: natural frequencies, end slopes and the mode-shape figure of a beam."""
+
+import os
+
+import numpy as np
+
+from ._common import add_vehicle_arg, print_json
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "modes",
+        help="natural frequencies, Phi1/Phi2 and the mode-shape figure (paper Figure 3)",
+        description=(
+            "Assumed-modes free-free beam (paper §2.1, §3.1): the first three elastic "
+            "frequencies, the mode slopes at the nose (Phi1) and tail (Phi2), and the flexible "
+            "rotations dtau1, dtau2 at the paper's Table 7 eta. Writes the mode-shape figure."
+        ),
+    )
+    add_vehicle_arg(p)
+    p.add_argument("--json", action="store_true", help="print a JSON object instead of text")
+    p.add_argument("--out-dir", default=".", help="folder for the figure (default: current)")
+    p.add_argument("--no-figure", action="store_true", help="skip the figure")
+    p.set_defaults(func=run)
+
+
+def _beam(which):
+    from ..structure import calibrated_beam, literature_beam
+
+    # The vehicle embeds these same beams (jaxhsv.vehicle literature/calibrated_vehicle).
+    return {"literature": literature_beam, "calibrated": calibrated_beam}[which]()
+
+
+def compute(which):
+    """Numbers printed by the command, as plain Python (for the CLI and its tests)."""
+    import jax.numpy as jnp
+
+    from ..structure import DELTA_TAU_PAPER_DEG, ETA_TABLE7, OMEGA_PAPER, modes
+
+    md = modes(_beam(which), n_modes=3)
+    d1, d2 = md.delta_tau(jnp.asarray(ETA_TABLE7))
+    return md, {
+        "vehicle": which,
+        "omega": np.asarray(md.omega).tolist(),
+        "omega_paper": list(OMEGA_PAPER),
+        "phi_prime_nose": np.asarray(md.Phi1).tolist(),
+        "phi_prime_tail": np.asarray(md.Phi2).tolist(),
+        "eta": list(ETA_TABLE7),
+        "delta_tau1_deg": float(np.degrees(d1)),
+        "delta_tau2_deg": float(np.degrees(d2)),
+        "delta_tau_paper_deg": list(DELTA_TAU_PAPER_DEG),
+    }
+
+
+def run(args):
+    md, out = compute(args.vehicle)
+    fig = None
+    if not args.no_figure:
+        from ..plotting.modes import plot_mode_shapes
+
+        path = os.path.join(args.out_dir, f"modes_{args.vehicle}.png")
+        fig = os.fspath(plot_mode_shapes(md, path, title=f"Mode shapes, {args.vehicle} beam"))
+    out["figure"] = fig
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"Elastic modes of the {args.vehicle} beam (assumed modes, mass-normalised, phi(0) > 0)")
+    print(f"{'mode':>4} {'omega [rad/s]':>14} {'paper':>9} {'Phi1 [1/ft]':>13} {'Phi2 [1/ft]':>13}")
+    for i in range(3):
+        print(
+            f"{i + 1:>4} {out['omega'][i]:14.4f} {out['omega_paper'][i]:9.4f} "
+            f"{out['phi_prime_nose'][i]:13.6f} {out['phi_prime_tail'][i]:13.6f}"
+        )
+    print(
+        f"at Table 7 eta {tuple(out['eta'])}: dtau1 = {out['delta_tau1_deg']:+.4f} deg "
+        f"(paper {out['delta_tau_paper_deg'][0]:+.4f}), dtau2 = {out['delta_tau2_deg']:+.4f} deg "
+        f"(paper {out['delta_tau_paper_deg'][1]:+.4f})"
+    )
+    print(
+        "(Phi in rad per unit eta, i.e. (slug/ft)^-1/2 / ft; see docs/structure.md for why "
+        "dtau differs from the paper)"
+    )
+    if fig:
+        print(f"figure: {fig}")
+    return 0
