@@ -1,5 +1,16 @@
 """Trim, linearisation, poles/zeros and modal analysis (SPEC section 10)."""
 
+from ._linear import (
+    OUTPUTS as OUTPUTS,
+    Mode as Mode,
+    StateSpace as StateSpace,
+    classify_modes as classify_modes,
+    linearize as linearize,
+    participation_factors as participation_factors,
+    poles as poles,
+    to_python_control as to_python_control,
+    transmission_zeros as transmission_zeros,
+)
 from ._trim import (
     TrimBounds as TrimBounds,
     TrimCode as TrimCode,
@@ -7,4 +18,5 @@ from ._trim import (
     TrimResult as TrimResult,
     residual_names as residual_names,
     trim as trim,
+    trim_envelope as trim_envelope,
 )

@@ -295,7 +295,11 @@ def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     h = jnp.asarray(h, dt)
     lo = jnp.asarray(lo, dt)
     hi = jnp.asarray(hi, dt)
-    p0 = _default_guess(model, V, h, lo, hi, dt) if guess is None else jnp.asarray(guess, dt)
+    p0 = _default_guess(model, V, h, lo, hi, dt)
+    if guess is not None:
+        # NaN entries of the guess mean "use the default" (one compiled path for both cases).
+        guess = jnp.asarray(guess, dt)
+        p0 = jnp.where(jnp.isnan(guess), p0, guess)
     z0 = _to_z(p0, lo, hi)
 
     def fn(z, args):
@@ -359,6 +363,7 @@ def _guess_array(guess, n_modes):
     if guess is None:
         return None
     if isinstance(guess, TrimResult):
+        check_shape("guess.eta", guess.eta, (n_modes,))
         return guess.unknowns
     g = jnp.asarray(guess)
     check_shape("guess", g, (3 + n_modes,))
@@ -419,7 +424,9 @@ def trim(
     lo, hi = bounds.arrays()
     V = _resolve_V(model, mach, velocity, altitude)
     g = _guess_array(guess, model.n_modes)
-    if g is not None and is_concrete(g):
+    if g is None:
+        g = jnp.full((3 + model.n_modes,), jnp.nan)
+    if guess is not None and is_concrete(g):
         check_range("guess[0] (alpha)", g[0], lo[0], hi[0], lo_open=True, hi_open=True, unit="rad")
         check_range("guess[1] (delta_e)", g[1], lo[1], hi[1], lo_open=True, hi_open=True,
                     unit="rad")
@@ -434,4 +441,96 @@ def trim(
                      int(max_steps), float(tol))
     if throw and is_concrete(res.result) and np.any(np.asarray(res.result) != 0):
         raise TrimError(res.message())
+    return res
+
+
+@eqx.filter_jit
+def _envelope_core(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, tol):
+    """lax.scan over Mach rows, vmap over the altitudes of a row; where ``warm`` each point
+    starts from the converged trim of the same altitude in the previous row (else from the
+    default guess)."""
+    dt = V_grid.dtype
+    default = jax.vmap(jax.vmap(lambda V, h: _default_guess(model, V, h, lo, hi, dt)))(
+        V_grid, h_grid)
+
+    def body(carry, row):
+        V_row, h_row, d_row = row
+        res = jax.vmap(
+            lambda V, h, g: _trim_core.__wrapped__(model, V, h, g, lo, hi, solver, max_steps,
+                                                   tol)
+        )(V_row, h_row, carry)
+        ok = (res.result == TrimCode.SUCCESS)[:, None]
+        return jnp.where(ok & warm, res.unknowns, d_row), res
+
+    _, res = jax.lax.scan(body, default[0], (V_grid, h_grid, jnp.roll(default, -1, axis=0)))
+    return res
+
+
+def trim_envelope(
+    model: AbstractModel,
+    machs=None,
+    altitudes=None,
+    *,
+    velocities=None,
+    bounds: TrimBounds | None = None,
+    max_steps: int = 100,
+    solver=None,
+    tol: float | None = None,
+    retry: bool = True,
+) -> TrimResult:
+    """Trim over a Mach (or velocity) x altitude grid in one compiled call.
+
+    Design (ours): a ``lax.scan`` over the Mach rows, each row a ``vmap`` over the altitudes,
+    each point warm-started from the converged trim of the same altitude in the previous row
+    (continuation in Mach); the first row starts from the default guess. With ``retry``, points
+    that failed are re-solved once from the default guess (one more batched call, only if any
+    failed) and the better outcome is kept.
+
+    Args:
+        model: any ``AbstractModel``.
+        machs: Mach numbers, shape (n_m,) (each > 1); or give ``velocities`` [ft/s] instead.
+        altitudes: geometric altitudes [ft], shape (n_h,), within -16,404 ... 282,152 ft.
+        velocities: airspeeds [ft/s], shape (n_m,), instead of ``machs``.
+        bounds, max_steps, solver, tol: as for ``trim``.
+        retry: re-solve failed points from the default guess.
+
+    Returns:
+        ``TrimResult`` whose fields have leading shape (n_m, n_h); ``result`` per point.
+
+    Raises:
+        ValueError: bad Mach/altitude/velocity values or shapes.
+
+    References:
+        SPEC section 10 ("vmappable over an envelope").
+    """
+    if (machs is None) == (velocities is None):
+        raise ValueError("give exactly one of machs= or velocities= (ft/s)")
+    alts = np.atleast_1d(np.asarray(altitudes, dtype=float))
+    check_range("altitudes", alts, -16404.0, 282152.0, unit="ft")
+    if machs is not None:
+        ms = np.atleast_1d(np.asarray(machs, dtype=float))
+        check_range("machs", ms, 1.0, None, lo_open=True)
+        a = np.asarray(jax.vmap(model.speed_of_sound)(jnp.asarray(alts)))
+        V_grid = ms[:, None] * a[None, :]
+    else:
+        vs = np.atleast_1d(np.asarray(velocities, dtype=float))
+        check_range("velocities", vs, 0.0, None, lo_open=True, unit="ft/s")
+        V_grid = np.broadcast_to(vs[:, None], (vs.size, alts.size))
+    h_grid = np.broadcast_to(alts[None, :], V_grid.shape)
+    bounds = TrimBounds() if bounds is None else bounds
+    lo, hi = bounds.arrays()
+    dt = jnp.result_type(float)
+    tol = default_tol(dt) if tol is None else float(tol)
+    stol = float(np.finfo(dt).eps ** 0.75)
+    slv = _make_solver(solver, stol, stol)
+    V_j, h_j = jnp.asarray(V_grid, dt), jnp.asarray(h_grid, dt)
+    res = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv, int(max_steps), tol)
+    if retry and bool(np.any(np.asarray(res.result) != 0)):
+        # Same compiled function, every point from the default guess.
+        again = _envelope_core(model, V_j, h_j, jnp.asarray(False), lo, hi, slv,
+                               int(max_steps), tol)
+        take = (np.asarray(res.result) != 0) & (np.asarray(again.result) == 0)
+        res = jax.tree_util.tree_map(
+            lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a),
+            res, again)
     return res

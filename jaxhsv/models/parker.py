@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
+from ..atmosphere import us76
 from .._results import Regime
 from .base import AbstractModel, Forces
 
@@ -80,25 +81,6 @@ def exponential_density(h, rho0=RHO0, h0=H0, hs=HS):
     # Same formula as jaxhsv.atmosphere.exponential (checked in tests/test_parker.py when that
     # exists); kept here so rho0, h0, hs stay differentiable model parameters.
     return rho0 * jnp.exp(-(h - h0) / hs)
-
-
-# US76 layers (geopotential base km, base T K, lapse K/km) for the speed-of-sound fallback only.
-_US76 = ((0.0, 288.15, -6.5), (11.0, 216.65, 0.0), (20.0, 216.65, 1.0), (32.0, 228.65, 2.8),
-         (47.0, 270.65, 0.0), (51.0, 270.65, -2.8), (71.0, 214.65, -2.0))
-
-
-def _us76_speed_of_sound(h):
-    """Speed of sound [ft/s] from the US76 temperature (fallback until jaxhsv.atmosphere lands)."""
-    # TODO(atmosphere): always use jaxhsv.atmosphere.us76 once it exists.
-    r0 = 6356.766  # km, US76 effective Earth radius
-    z = h * units.FT_TO_M / 1000.0
-    H = r0 * z / (r0 + z)
-    T = jnp.full_like(H, _US76[0][1])
-    for hb, Tb, lapse in _US76:
-        T = jnp.where(H >= hb, Tb + lapse * (H - hb), T)
-    T_R = T * units.KELVIN_TO_RANKINE
-    bad = (h < -16404.0) | (h > 282152.0)
-    return jnp.where(bad, jnp.nan, jnp.sqrt(units.GAMMA * units.R_AIR * T_R))
 
 
 class ParkerCOM(AbstractModel):
@@ -191,10 +173,6 @@ class ParkerCOM(AbstractModel):
         Args:
             h: geometric altitude [ft], valid -16,404 ... 282,152 ft (NaN outside).
         """
-        try:
-            from ..atmosphere import us76
-        except ImportError:
-            return _us76_speed_of_sound(jnp.asarray(h))
         return us76(h).a
 
     def forces(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
