@@ -40,6 +40,18 @@ _T_BASE = np.array([288.15, 216.65, 216.65, 228.65, 270.65, 270.65, 214.65])
 _LAPSE = np.array([-6.5, 0.0, 1.0, 2.8, 0.0, -2.8, -2.0])
 _H_TOP_KM = 84.8520  # km', geopotential top of the table (86 km geometric, US76 Table 4)
 
+# Molecular-weight ratio M/M0 from 80 to 86 km geometric in 0.5 km steps (US76 Table 8),
+# interpolated linearly (US76 section 1.2.5). Below 80 km M = M0. Only the kinetic temperature
+# T = T_M (M/M0) (and through it the viscosity) depends on it; p, rho and a are functions of the
+# molecular-scale temperature T_M alone (US76 eqs. 23, 42, 50). Values transcribed from US76
+# Table 8 as reproduced by independent implementations; the last one agrees with M7/M0 of
+# US76 Appendix A (0.99957908).
+_MRATIO_Z_KM = np.arange(80.0, 86.01, 0.5)
+_MRATIO = np.array(
+    [1.0, 0.999996, 0.999989, 0.999971, 0.999941, 0.999909, 0.999870,
+     0.999829, 0.999786, 0.999741, 0.999694, 0.999641, 0.999579]
+)  # fmt: skip
+
 
 def _base_pressures():
     """Pressure at the base of each layer [Pa], integrated from sea level in float64 NumPy."""
@@ -122,6 +134,10 @@ def sutherland(T_R):
         Table 1-2 (the constants for air).
     """
     check_range("T_R", T_R, 0.0, None, lo_open=True, unit="degR")
+    return _sutherland(T_R)
+
+
+def _sutherland(T_R):
     T = _as_float(T_R)
     ok = T > 0
     Ts = double_where(ok, T, units.SUTHERLAND_T_REF)
@@ -194,11 +210,15 @@ def _us76_unchecked(h_ft):
     bad = regime != 0
     hs = double_where(~bad, h, 0.0)  # safe altitude where invalid, so gradients stay finite
     H = geopotential_km(hs)
-    T_K, p_Pa = _us76_si(H)
+    T_K, p_Pa = _us76_si(H)  # T_K is the molecular-scale temperature T_M
     rho_SI = p_Pa / (R_SPECIFIC_SI * T_K)
     a_SI = jnp.sqrt(GAMMA_AIR * R_SPECIFIC_SI * T_K)
-    T_R = T_K * units.KELVIN_TO_RANKINE
-    mu = sutherland(T_R)
+    # kinetic temperature above 80 km (US76 eq. 22); p, rho, a use T_M (see _MRATIO)
+    z_km = hs * _KM_PER_FT
+    dt = T_K.dtype
+    ratio = jnp.interp(z_km, jnp.asarray(_MRATIO_Z_KM, dt), jnp.asarray(_MRATIO, dt))
+    T_R = T_K * ratio * units.KELVIN_TO_RANKINE
+    mu = _sutherland(T_R)
 
     def nan(x):
         return jnp.where(bad, jnp.nan, x)
@@ -221,6 +241,8 @@ def us76(h_ft):
     Table 4) and the hydrostatic equation is integrated exactly in that layer with
     g0 = 9.80665 m/s^2, M0 = 28.9644 kg/kmol, R* = 8.31432 J/(mol*K). Density is p M0/(R* T),
     the speed of sound sqrt(1.4 R* T/M0), viscosity Sutherland's law (:func:`sutherland`).
+    Above 80 km the kinetic temperature is T_M M/M0 with the molecular-weight ratio of US76
+    Table 8 (at most 4.2e-4 below T_M, at 86 km); p, rho and a depend on T_M only.
     The result is continuous across the layer boundaries and differentiable (one-sided
     derivatives of T jump where the lapse rate does, as in the standard itself).
 
@@ -229,7 +251,7 @@ def us76(h_ft):
             shape; float32 in gives float32 out, float64 gives float64.
 
     Returns:
-        :class:`AtmosphereState` with ``T`` [degR], ``p`` [psf], ``rho`` [slug/ft^3],
+        :class:`AtmosphereState` with ``T`` (kinetic temperature) [degR], ``p`` [psf], ``rho`` [slug/ft^3],
         ``a`` [ft/s], ``mu`` [slug/(ft*s)] and ``regime`` (int32 flags). Under jit, points
         outside the valid range are NaN with ``Regime.ATMOSPHERE_RANGE`` set.
 
