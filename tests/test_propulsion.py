@@ -433,6 +433,8 @@ def test_reverse_mode_matches_and_is_finite_at_invalid_points():
         _vec(A_d=0.02),
         _vec(phi=3.0),
         _vec(M_inf=2.0, tau_1L=20.0 * DEG, delta_fb=20 * DEG),
+        _vec(delta_fb=-40.0 * DEG),
+        _vec(M_inf=3.0, delta_fb=34.0 * DEG),
     ]
     X = jnp.asarray(valid + invalid)
 
@@ -529,6 +531,8 @@ def test_bad_points_inside_vmap_are_nan_and_flagged():
         (dict(delta_fb=45.0 * DEG), Regime.DETACHED_SHOCK),
         (dict(A_d=0.02), Regime.INLET_UNSTART),  # diffuser throat below A*: unstart
         (dict(phi=3.0), Regime.THERMAL_CHOKING),
+        (dict(delta_fb=-40.0 * DEG), Regime.PRANDTL_MEYER_LIMIT),  # nu(8) + 40 deg > nu_max
+        (dict(M_inf=3.0, delta_fb=34.0 * DEG), Regime.INLET_UNSTART),  # weak shock, M1 < 1
         (dict(M_inf=2.0, tau_1L=20.0 * DEG, delta_fb=20 * DEG), Regime.INLET_UNSTART),
     ]
     out = run([_vec(**c) for c, _ in cases])
@@ -537,6 +541,8 @@ def test_bad_points_inside_vmap_are_nan_and_flagged():
         for k in ("thrust", "mdot", "p_e", "M_e", "V_e", "A_e", "capture_height"):
             assert np.isnan(getattr(out, k)[i]), (c, k)
         assert np.all(np.isnan(out.stations.M[i]))
+    assert not out.regime[5] & int(Regime.DETACHED_SHOCK)  # an expansion limit is not a shock
+    assert out.regime[0] == int(Regime.SUBSONIC) and out.regime[4] == int(Regime.THERMAL_CHOKING)
 
 
 def test_nominal_sanity_mach8_85kft():

@@ -207,7 +207,13 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     M1 = double_where(ok1, M1, 6.0)
     p1 = p_inf * double_where(ok1, bow.p_ratio, 1.0)
     T1 = T_inf * double_where(ok1, bow.T_ratio, 1.0)
-    regime = regime | _flag(~ok1, Regime.DETACHED_SHOCK)
+    # turn() flags its own failures (detached, Prandtl-Meyer limit); a weak shock close to
+    # detachment can also leave station 1 subsonic, which no supersonic inlet can swallow.
+    sub1 = ~ok1 & (bow.regime == 0)
+    regime = regime | _flag(sub1, Regime.SUBSONIC | Regime.INLET_UNSTART)
+    # NaN values of an invalid point must not reach products whose other factor carries the
+    # gradient (0 * NaN = NaN in reverse mode): sanitise them too.
+    beta_w = double_where(ok1, beta_w, 0.3)
     T0_1, p0_1, rho_1, V_1 = state(M1, p1, T1)
 
     # --- mass capture (translating cowl, shock on lip) ----------------------------------------
