@@ -1,0 +1,153 @@
+"""``jaxhsv database``: generate an aerodynamic database (sharded, chunked, resumable)."""
+
+import json
+import os
+
+from ._common import add_vehicle_arg, print_json
+
+
+MODELS = ("fpm", "paper-com", "parker-com", "fitted-com")
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "database",
+        help="generate an aerodynamic database over a sampling design (paper Table 1)",
+        description=(
+            "Evaluate a model over a sampling design in fixed-size chunks (jit + vmap, sharded "
+            "over all JAX devices), writing each chunk to OUT.partial/ as it finishes; --resume "
+            "continues an interrupted run. The result is a .npz with a JSON header "
+            "(docs/data.md)."
+        ),
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--preset", choices=["table1"], help="the paper's Table 1 ranges")
+    src.add_argument("--spec", help="JSON design file (docs/data.md)")
+    p.add_argument("--samples", type=int, help="number of samples (not needed for grid specs)")
+    p.add_argument("--out", required=True, help="output .npz file")
+    p.add_argument("--seed", type=int, default=None, help="design seed (default: the spec's / 0)")
+    p.add_argument(
+        "--method",
+        choices=["halton", "lhs", "uniform"],
+        default=None,
+        help="sampling method for --preset (default halton)",
+    )
+    p.add_argument(
+        "--speed",
+        choices=["V", "Ma"],
+        default="V",
+        help="--preset: sample V over 7500-11000 ft/s (Table 1) or Mach over --mach",
+    )
+    p.add_argument("--mach", type=float, nargs=2, default=(7.5, 11.0), metavar=("LO", "HI"))
+    p.add_argument(
+        "--altitude",
+        type=float,
+        nargs="+",
+        default=(70000.0, 100000.0),
+        metavar="H",
+        help="--preset: altitude range LO HI [ft], or one fixed value",
+    )
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    p.add_argument("--model", choices=MODELS, default="fpm", help="force model (default fpm)")
+    add_vehicle_arg(p)
+    p.add_argument("--chunk-size", type=int, default=4096, help="samples per compiled call")
+    p.add_argument("--float32", action="store_true", help="compute in float32")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=run)
+
+
+def make_model(name, vehicle="calibrated"):
+    """The named model (``fpm``, ``paper-com``, ``parker-com``, ``fitted-com``)."""
+    try:
+        from ..models.registry import get_model
+
+        return get_model(name, vehicle=vehicle)
+    except ImportError:
+        pass
+    if name == "fpm":
+        from ..models.fpm import PhysicsModel
+        from ..vehicle import calibrated_vehicle, literature_vehicle
+
+        veh = {"calibrated": calibrated_vehicle, "literature": literature_vehicle}[vehicle]()
+        return PhysicsModel(veh)
+    if name == "paper-com":
+        from ..models.com import paper_com
+
+        return paper_com()
+    if name == "fitted-com":
+        from ..models.com import fitted_com
+
+        return fitted_com()
+    if name == "parker-com":
+        from ..models.parker import ParkerCOM
+
+        return ParkerCOM()
+    raise ValueError(f"--model {name!r} is not one of {MODELS}")
+
+
+def run(args):
+    import numpy as np
+
+    from ..data import Design, generate_to_file, table1
+
+    if args.samples is not None and args.samples < 1:
+        raise ValueError(f"--samples={args.samples} must be >= 1")
+    if args.chunk_size < 1:
+        raise ValueError(f"--chunk-size={args.chunk_size} must be >= 1")
+    if args.spec:
+        if not os.path.exists(args.spec):
+            raise ValueError(f"--spec {args.spec}: no such file")
+        design = Design.load(args.spec)
+        if args.method:
+            design = design.replace(method=args.method)
+    else:
+        alt = args.altitude[0] if len(args.altitude) == 1 else tuple(args.altitude[:2])
+        if len(args.altitude) > 2:
+            raise ValueError("--altitude takes one value (fixed) or two (LO HI)")
+        design = table1(
+            speed=args.speed, mach=tuple(args.mach), altitude=alt, method=args.method or "halton"
+        )
+    if args.seed is not None:
+        design = design.replace(seed=args.seed)
+    if design.method != "grid" and args.samples is None:
+        raise ValueError(f"--samples is required for a {design.method!r} design")
+    model = make_model(args.model, args.vehicle)
+    rep = generate_to_file(
+        model,
+        design,
+        args.samples,
+        out=args.out,
+        resume=args.resume,
+        chunk_size=args.chunk_size,
+        dtype=np.float32 if args.float32 else None,
+        progress=not args.quiet,
+    )
+    summary = {
+        "out": rep.path,
+        "model": args.model,
+        "vehicle": args.vehicle if args.model == "fpm" else None,
+        "n_samples": rep.n_samples,
+        "n_invalid": rep.n_invalid,
+        "chunks": {
+            "total": rep.chunks_total,
+            "computed": rep.chunks_computed,
+            "resumed": rep.chunks_skipped,
+        },
+        "compile_s": rep.compile_s,
+        "run_s": rep.run_s,
+        "samples_per_s": rep.samples_per_s,
+        "n_devices": rep.n_devices,
+        "design": design.to_dict(),
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        print(
+            f"wrote {rep.path}: {rep.n_samples} samples ({rep.n_invalid} invalid), "
+            f"{rep.chunks_computed} chunks computed, {rep.chunks_skipped} resumed, "
+            f"{rep.n_devices} device(s), compile {rep.compile_s:.1f} s, "
+            f"{rep.samples_per_s:.0f} samples/s"
+        )
+        print("design:", json.dumps(design.to_dict()))
+    return 0
