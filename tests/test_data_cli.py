@@ -44,7 +44,7 @@ def test_database_then_fit(tmp_path, capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)["forces"]
     assert set(out) == {"C_L", "C_D", "C_T", "C_M", "C_N1", "C_N2", "C_N3"}
-    for f, r in out.items():
+    for r in out.values():
         assert {"r2", "rmse", "max_error", "coefficients"} <= set(r)
         assert r["r2"] > 1 - 1e-10 and r["n_excluded"] == 0
     # data from the paper COM fitted with the eq. 30 terms gives Table 2 back
