@@ -106,19 +106,6 @@ class SimulationResult(eqx.Module):
         return describe_sim(self.result)
 
 
-def _open_loop(inputs, input_times, dtype):
-    """Turn ``inputs`` into a function t -> u (shape (2,))."""
-    if callable(inputs):
-        return lambda t: jnp.asarray(inputs(t), dtype)
-    arr = jnp.asarray(inputs, dtype)
-    if arr.ndim == 1:
-        return lambda t: arr
-    if input_times is None:
-        raise ValueError("inputs given on a time grid need input_times (shape (n_t,)) [s]")
-    interp = diffrax.LinearInterpolation(ts=jnp.asarray(input_times, dtype), ys=arr)
-    return interp.evaluate
-
-
 def simulate(
     model: AbstractModel,
     x0,
@@ -197,7 +184,35 @@ def simulate(
     x0 = jnp.asarray(x0)
     dtype = jnp.result_type(x0, float)
     x0 = x0.astype(dtype)
-    open_fn = None if inputs is None else _open_loop(inputs, input_times, dtype)
+    if inputs is None or callable(inputs):
+        spec = inputs
+    else:
+        arr = jnp.asarray(inputs, dtype)
+        if arr.ndim == 1:
+            check_shape("inputs", arr, (2,))
+            spec = arr
+        else:
+            check_shape("inputs", arr, (None, 2))
+            if input_times is None:
+                raise ValueError("inputs given on a time grid need input_times (shape (n_t,)) [s]")
+            spec = (jnp.asarray(input_times, dtype), arr)
+    return _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, adjoint,
+                          adaptive, rtol, atol, max_steps, envelope)
+
+
+@eqx.filter_jit
+def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, adjoint,
+                   adaptive, rtol, atol, max_steps, envelope):
+    """Jitted rollout (one compilation per model structure / input kind / settings)."""
+    dtype = x0.dtype
+    if spec is None:
+        open_fn = None
+    elif callable(spec):
+        open_fn = lambda t: jnp.asarray(spec(t), dtype)
+    elif isinstance(spec, tuple):
+        open_fn = diffrax.LinearInterpolation(ts=spec[0], ys=spec[1]).evaluate
+    else:
+        open_fn = lambda t: spec
 
     def control(t, x):
         u = jnp.zeros((2,), dtype)
@@ -229,8 +244,7 @@ def simulate(
         max_steps=max_steps,
         throw=False,
     )
-    xs = sol.ys
-    return _assess(model, ts, xs, control, envelope, sol.result)
+    return _assess(model, ts, sol.ys, control, envelope, sol.result)
 
 
 def _assess(model, ts, xs, control, envelope, solver_result):
