@@ -11,10 +11,16 @@ s = 2 xi / L - 1 up to degree 4 (Beam.mass_shape, Beam.ei_shape); no point masse
 Stage 1 (the shipped beam): only the symmetric terms P2, P4 of m and EI plus the EI level, five
 unknowns for three frequencies. Adam on sum(log(omega/omega*)^2) + 1e-6 |shape|^2 (the small
 ridge picks the solution nearest the uniform beam), then optax L-BFGS on the frequency residual
-alone. Stage 2 (diagnostic, see docs/structure.md): all degrees 1-4 free, the frequencies held by
-a stiff penalty, the flexible rotations at the Table 7 eta pulled towards the paper's values under
-physically plausible bounds; reports how far they can go. It does not change the shipped beam
-unless ``--ship-stage2`` is given.
+alone.
+
+Stage 2 (diagnostic, recorded under ``delta_tau_study``; it does not change the shipped beam): all
+degrees 1-4 free, the frequencies held by a stiff penalty (then polished by L-BFGS), and the flexible
+rotations dtau1, dtau2 at the Table 7 eta pushed towards the paper's values, with the
+distributions kept physically plausible (max/min of m and of EI each <= R, R = 4 and 10). With
+SPEC §1's sign convention (phi_i(0) > 0) every phi_i'(0) < 0 (oscillation property of free-free
+beams), so with the paper's all-negative eta dtau1 > 0 can never take the paper's sign; stage 2
+therefore targets the sign-flipped values (+2.3835, -0.7047) deg, i.e. the magnitudes, which is
+what a paper using phi_i(0) < 0 (or w positive up) would print. See docs/structure.md.
 """
 
 import argparse
@@ -138,6 +144,65 @@ def stage1():
     return p, {"adam_loss": v_adam, "lbfgs_loss": v, "lbfgs_iterations": n_it}
 
 
+def stage2(p_start, ratio_bound, objective):
+    """Push dtau towards the sign-flipped paper values under max/min(m), max/min(EI) <= bound."""
+    eta = jnp.asarray(ETA_TABLE7)
+    tgt = -jnp.deg2rad(jnp.asarray(DELTA_TAU_PAPER_DEG))  # magnitudes in SPEC's sign convention
+    xi = jnp.linspace(0.0, L, 101)
+    log_r = np.log(ratio_bound)
+
+    def parts(p):
+        b = beam_of(p, ALL, ALL)
+        md = modes(b)
+        d = jnp.stack(md.delta_tau(eta))
+        rw = jnp.log(md.omega) - jnp.log(jnp.asarray(OMEGA_PAPER))
+        lm = jnp.log(mass_distribution(b, xi))
+        le = jnp.log(stiffness_distribution(b, xi))
+        pen = jax.nn.relu(jnp.ptp(lm) - log_r) ** 2 + jax.nn.relu(jnp.ptp(le) - log_r) ** 2
+        return rw, d, pen
+
+    if objective == "dtau1":  # largest dtau1 towards +2.3835 deg
+        obj = lambda d: -d[0] / tgt[0]
+    else:  # both, least squares relative to |target|
+        obj = lambda d: jnp.sum((d - tgt) ** 2) / jnp.sum(tgt**2)
+
+    def loss(p):
+        rw, d, pen = parts(p)
+        return 1e4 * jnp.sum(rw**2) + obj(d) + 1e3 * pen
+
+    p, _ = run_adam(loss, p_start, 1500, 0.01)
+
+    def polish(p):  # hold the frequencies exactly, stay inside the bound
+        rw, _, pen = parts(p)
+        return jnp.sum(rw**2) + 1e3 * pen
+
+    p, _, _ = run_lbfgs(polish, p, 100, tol=1e-20)
+    return p
+
+
+def normalisation_table(beam):
+    """dtau at Table 7 eta if the same mode shapes were normalised in other common ways."""
+    md = modes(beam)
+    xi = jnp.linspace(0.0, L, 2001)
+    phi = np.asarray(md.phi(xi))
+    w = np.full(xi.shape, float(xi[1] - xi[0]))
+    w[[0, -1]] *= 0.5
+    l2 = np.sqrt((w[:, None] * phi**2).sum(0))
+    scales = {
+        "mass-normalised (SPEC)": np.ones(3),
+        "phi_i(0) = 1": 1.0 / phi[0],
+        "int phi^2 dxi = 1": 1.0 / l2,
+        "int phi^2 dxi = L (classic uniform-beam modes)": np.sqrt(L) / l2,
+    }
+    eta = np.asarray(ETA_TABLE7)
+    out = {}
+    for k, sc in scales.items():
+        d1 = float(np.degrees(np.dot(np.asarray(md.Phi1) * sc, eta)))
+        d2 = float(np.degrees(np.dot(np.asarray(md.Phi2) * sc, eta)))
+        out[k] = {"delta_tau1_deg": d1, "delta_tau2_deg": d2}
+    return out
+
+
 def beam_json(beam):
     return {
         "length": float(beam.length),
@@ -155,6 +220,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=CALIBRATION_FILE, help="output JSON path")
     ap.add_argument("--no-write", action="store_true", help="only print")
+    ap.add_argument("--skip-stage2", action="store_true", help="frequencies only (faster)")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
@@ -183,6 +249,48 @@ def main(argv=None):
     ok = worst <= 1e-4
     print(f"  worst relative frequency error {worst:.2e} ({'meets' if ok else 'MISSES'} 1e-4)")
 
+    study = {}
+    if not args.skip_stage2:
+        print("stage 2 (diagnostic): how close can dtau get with plausible distributions?")
+        print(
+            "  targets in SPEC sign convention: dtau1 = +2.3835, dtau2 = -0.7047 deg (magnitudes)"
+        )
+        for bound in (4.0, 10.0):
+            for objective in ("dtau1", "both"):
+                b2 = beam_of(stage2(p1, bound, objective), ALL, ALL)
+                d2 = describe(b2)
+                key = f"max/min<={bound:g}, objective={objective}"
+                study[key] = {"achieved": d2, "beam": beam_json(b2)}
+                print(
+                    f"  {key:34s} dtau1 = {d2['delta_tau1_deg']:+.4f} deg, dtau2 = "
+                    f"{d2['delta_tau2_deg']:+.4f} deg, worst omega err "
+                    f"{max(abs(e) for e in d2['omega_rel_err']):.1e}, m max/min "
+                    f"{d2['mass_max_over_min']:.2f}, EI max/min {d2['ei_max_over_min']:.2f}"
+                )
+        s1 = -DELTA_TAU_PAPER_DEG[0] / d1["delta_tau1_deg"]
+        s2 = -DELTA_TAU_PAPER_DEG[1] / d1["delta_tau2_deg"]
+        implied = {
+            "mode_scale_for_dtau1": s1,
+            "mode_scale_for_dtau2": s2,
+            "total_mass_for_dtau1_slug_per_ft": M_TOTAL_PARKER / s1**2,
+            "total_mass_for_dtau2_slug_per_ft": M_TOTAL_PARKER / s2**2,
+        }
+        study["implied_by_shipped_beam_shapes"] = implied
+        print(
+            f"  with the shipped beam's shapes, the paper's |dtau1| needs the modes scaled by "
+            f"{s1:.1f} (total mass {implied['total_mass_for_dtau1_slug_per_ft']:.3f} slug/ft "
+            f"instead of 300), |dtau2| by {s2:.1f} "
+            f"({implied['total_mass_for_dtau2_slug_per_ft']:.3f} slug/ft): no single scale fits both"
+        )
+        table = normalisation_table(b1)
+        study["other_normalisations_shipped_beam"] = table
+        print("  shipped beam, other normalisations of the same shapes:")
+        for k, v in table.items():
+            print(
+                f"    {k:48s} dtau1 = {v['delta_tau1_deg']:+.4f} deg, dtau2 = "
+                f"{v['delta_tau2_deg']:+.4f} deg"
+            )
+
     out = {
         "description": "Free-free beam calibrated to the paper's eq. 27 frequencies "
         "(scripts/calibrate_beam.py). Calibration, not validation.",
@@ -194,6 +302,7 @@ def main(argv=None):
         },
         "achieved": d1,
         "optimiser": info1,
+        "delta_tau_study": study,
         "provenance": {
             "script": "scripts/calibrate_beam.py",
             "jaxhsv_version": jaxhsv.__version__,

@@ -417,6 +417,7 @@ def test_calibrated_beam_reproduces_paper_frequencies():
         data = json.load(f)
     assert {"beam", "targets", "achieved", "provenance"} <= set(data)
     np.testing.assert_allclose(data["achieved"]["omega"], om, rtol=1e-10)
+    assert "delta_tau_study" in data  # stage-2 diagnostic recorded with the beam
 
 
 def test_beam_matrices_symmetric_positive():
@@ -478,3 +479,28 @@ def test_validation_skipped_under_tracing():
 
     g = jax.grad(f)(2.0e8)
     assert np.isfinite(float(g)) and float(g) > 0
+
+
+def test_end_slope_signs_oscillation_property():
+    # Free-free beams: phi_i(0) phi_i'(0) < 0 and phi_i(L) phi_i'(L) > 0 for every elastic mode
+    # (Gantmacher-Krein oscillation property). With SPEC's phi_i(0) > 0 this fixes the sign of
+    # dtau1 at the paper's all-negative Table 7 eta (docs/structure.md). 16 random beams.
+    rng = np.random.default_rng(0)
+    base = _beam()
+    n = 16
+    ms = jnp.asarray(rng.normal(0.0, 0.7, (n, 3)))
+    es = jnp.asarray(rng.normal(0.0, 0.7, (n, 2)))
+    xk = jnp.asarray(rng.uniform(0.0, 100.0, (n, 2)))
+    mk = jnp.asarray(rng.uniform(0.0, 100.0, (n, 2)))
+
+    def ends(a, b, c, d):
+        t = eqx.tree_at(
+            lambda t: (t.mass_shape, t.ei_shape, t.point_positions, t.point_masses),
+            base,
+            (a, b, c, d),
+        )
+        md = modes(t)
+        return md.phi(0.0) * md.Phi1, md.phi(100.0) * md.Phi2
+
+    nose, tail = jax.vmap(ends)(ms, es, xk, mk)
+    assert np.all(np.asarray(nose) < 0) and np.all(np.asarray(tail) > 0)
