@@ -255,14 +255,24 @@ def _weak_y_solve(M1, theta, gamma):
     ystar = _y_star(M1, gamma)
     beta0 = _weak_beta_closed_form(M1, theta, gamma)
     margin = 8.0 * jnp.sqrt(jnp.finfo(ystar.dtype).eps) * (1.0 + ystar)
-    y = jnp.clip(M1 * M1 * jnp.sin(beta0) ** 2 - 1.0 - margin, 0.0, ystar)
-    tiny = jnp.finfo(y.dtype).tiny
-    for _ in range(_N_NEWTON):  # a fixed, small number of steps: unrolled on purpose
-        h, dh = jax.jvp(lambda yy: _H(yy, M1, theta, gamma), (y,), (jnp.ones_like(y),))
+    y0 = jnp.clip(M1 * M1 * jnp.sin(beta0) ** 2 - 1.0 - margin, 0.0, ystar)
+    tiny = jnp.finfo(y0.dtype).tiny
+    m = M1 * M1 - 1.0
+    A = (gamma + 1.0) * M1 * M1
+    tt = jnp.tan(theta)
+
+    def body(_, y):
+        # H and dH/dy in closed form: q = sqrt((m-y)/(1+y)), dq/dy = -(m+1)/(2 q (1+y)^2)
+        q = jnp.sqrt(jnp.maximum(m - y, 0.0) / (1.0 + y))
+        h = 2.0 * y * q - tt * (A - 2.0 * y)
+        qs = jnp.maximum(q, tiny)
+        dh = 2.0 * q - y * (m + 1.0) / (qs * (1.0 + y) ** 2) + 2.0 * tt
         # dh -> 0 only at detachment (then the iterate is already at the double root)
-        step = jnp.where(dh > tiny, h / jnp.where(dh > tiny, dh, 1.0), 0.0)
-        y = jnp.clip(y - step, 0.0, ystar)
-    return y
+        ok = dh > tiny
+        step = jnp.where(ok, h / jnp.where(ok, dh, 1.0), 0.0)
+        return jnp.clip(y - step, 0.0, ystar)
+
+    return jax.lax.fori_loop(0, _N_NEWTON, body, y0)
 
 
 @jax.custom_jvp
