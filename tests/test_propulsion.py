@@ -553,3 +553,14 @@ def test_nominal_sanity_mach8_85kft():
     assert 1.0 < r.stations.M[0, 4] < r.stations.M[0, 3] <= r.stations.M[0, 2] < r.stations.M[0, 1]
     assert r.M_e[0] > r.stations.M[0, 4]
     assert r.p_e[0] > NOMINAL["p_inf"]  # under-expanded at the internal nozzle exit
+
+
+def test_heat_removal_inside_jit_is_smooth_then_nan():
+    # phi < 0 is refused for concrete input; inside jit a small negative phi is a smooth
+    # continuation (heat removal speeds the flow up), a large one leaves the supersonic Rayleigh
+    # branch (M4 -> inf): NaN, and EngineResult.valid is False there.
+    out = run([_vec(phi=-0.02), _vec(phi=-1.0)])
+    assert np.isfinite(out.thrust[0]) and out.stations.M[0, 4] > out.stations.M[0, 3]
+    assert np.isnan(out.thrust[1]) and np.all(np.isnan(out.stations.M[1]))
+    valid = np.asarray(out.valid)  # the property on the (numpy-leaved) result
+    assert valid[0] and not valid[1]

@@ -109,10 +109,10 @@ class EngineResult(eqx.Module):
 
     @property
     def valid(self):
-        """True where no invalidating regime flag is set."""
+        """True where no invalidating regime flag is set and the thrust is finite."""
         from .._results import INVALID
 
-        return (self.regime & int(INVALID)) == 0
+        return ((self.regime & int(INVALID)) == 0) & jnp.isfinite(self.thrust)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -262,7 +262,12 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     phi_choke = _phi_for_delta_T0(T0_star - T0_3, eta_c, f_st, H_f, cp)
     ok4 = ratio4 <= 1.0
     regime = regime | _flag(~ok4, Regime.THERMAL_CHOKING)
-    M4 = gas.rayleigh_mach(double_where(ok4, ratio4, 0.5), supersonic=True, gamma=gamma)
+    # Below (gamma^2-1)/gamma^2 the supersonic branch has M -> inf; reachable only with heat
+    # removal (phi < 0 inside jit): NaN without a dedicated flag (see docs/propulsion.md).
+    on_branch = ratio4 > (gamma * gamma - 1.0) / (gamma * gamma)
+    ok4s = ok4 & on_branch
+    r4s = double_where(ok4s, ratio4, 0.5 * (1.0 + (gamma * gamma - 1.0) / (gamma * gamma)))
+    M4 = gas.rayleigh_mach(r4s, supersonic=True, gamma=gamma)
     ray4 = gas.rayleigh(M4, gamma=gamma)
     p4 = p3 * ray4.p_pstar / ray3.p_pstar
     T4 = T3 * ray4.T_Tstar / ray3.T_Tstar
@@ -290,7 +295,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
 
     from .._results import INVALID
 
-    bad = (regime & int(INVALID)) != 0
+    bad = ((regime & int(INVALID)) != 0) | ~on_branch
 
     def nan(x):
         return jnp.where(bad, jnp.asarray(jnp.nan, dtype), x)
