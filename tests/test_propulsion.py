@@ -564,3 +564,42 @@ def test_heat_removal_inside_jit_is_smooth_then_nan():
     assert np.isnan(out.thrust[1]) and np.all(np.isnan(out.stations.M[1]))
     valid = np.asarray(out.valid)  # the property on the (numpy-leaved) result
     assert valid[0] and not valid[1]
+
+
+def test_random_points_invariants_and_oracle():
+    # Randomised differential test (the jax-f16 pattern, anchors.md section 16 J): 128 random
+    # points; every valid one conserves mass, keeps T0 up to the combustor, never gains p0, and
+    # a sample of them matches the pygasflow chain.
+    rng = np.random.default_rng(20261212)
+    n = PAD
+    pts = [
+        _vec(
+            M_inf=rng.uniform(5.0, 11.0),
+            T_inf=rng.uniform(380.0, 430.0),
+            p_inf=rng.uniform(20.0, 100.0),
+            delta_fb=rng.uniform(-4.0, 14.0) * DEG,
+            phi=rng.uniform(0.0, 1.2),
+            tau_1L=rng.uniform(3.0, 9.0) * DEG,
+            A_d=rng.uniform(0.9, 1.5),
+            A_n=rng.uniform(2.0, 8.0),
+            eta_c=rng.uniform(0.5, 1.0),
+            gamma=rng.uniform(1.3, 1.4),
+        )
+        for _ in range(n)
+    ]
+    out = run(pts)
+    ok = out.regime == 0
+    bad = ~ok
+    assert ok.sum() > n // 3 and bad.sum() > 0  # both kinds occur (choking at high phi)
+    assert np.all(out.regime[bad] & int(Regime.THERMAL_CHOKING))  # the only failure here
+    assert np.all(np.isnan(out.thrust[bad])) and np.all(np.isfinite(out.thrust[ok]))
+    assert np.all(out.T0_ratio_to_choking[bad] > 1) and np.all(out.T0_ratio_to_choking[ok] <= 1)
+    st = jax.tree_util.tree_map(lambda a: a[ok], out.stations)
+    flux = st.rho * st.V * st.A
+    np.testing.assert_allclose(flux, out.mdot[ok][:, None] * np.ones_like(flux), rtol=1e-10)
+    np.testing.assert_allclose(st.T0[:, :4], st.T0[:, :1] * np.ones((1, 4)), rtol=1e-12)
+    assert np.all(np.diff(st.p0, axis=1) <= 1e-12 * st.p0[:, :-1])
+    for i in np.flatnonzero(ok)[:6]:
+        ref = _oracle(*pts[i])
+        np.testing.assert_allclose(out.stations.M[i], ref["M"], rtol=1e-7)
+        np.testing.assert_allclose(out.thrust[i], ref["thrust"], rtol=1e-7)
