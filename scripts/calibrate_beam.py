@@ -60,7 +60,8 @@ from jaxhsv.structure._beam import CALIBRATION_FILE  # noqa: E402
 
 L = 100.0  # ft [lit]
 DEG = 4  # Legendre degree of log m and log EI (ours)
-N_BASIS = 12  # elastic basis functions (converged to < 1e-9 for these smooth beams)
+N_BASIS = 24  # elastic basis functions: omega_1..3 converged to < 1e-8 (vs 40) for this beam;
+# with 12 the third frequency is still 3e-5 off its converged value (docs/structure.md)
 SYM = np.array([0.0, 1.0, 0.0, 1.0])  # mask: P2 and P4 only (symmetric about mid-length)
 ALL = np.ones(DEG)
 

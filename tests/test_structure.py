@@ -504,3 +504,31 @@ def test_end_slope_signs_oscillation_property():
 
     nose, tail = jax.vmap(ends)(ms, es, xk, mk)
     assert np.all(np.asarray(nose) < 0) and np.all(np.asarray(tail) > 0)
+
+
+@pytest.mark.slow
+def test_calibrated_beam_is_basis_converged():
+    # the shipped fit (n_basis = 24) describes the physical beam, not its discretisation:
+    # a richer basis moves the frequencies by < 1e-7 relative
+    b = calibrated_beam()
+    rich = Beam(
+        b.length, b.mass_per_length, b.ei, mass_shape=b.mass_shape, ei_shape=b.ei_shape, n_basis=36
+    )
+    np.testing.assert_allclose(np.asarray(modes(rich).omega), OMEGA_PAPER, rtol=1e-7)
+
+
+@pytest.mark.slow
+def test_calibration_script_reproduces_frequencies(tmp_path):
+    out = tmp_path / "beam.json"
+    res = subprocess.run(
+        [sys.executable, "scripts/calibrate_beam.py", "--skip-stage2", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+    )
+    assert res.returncode == 0, res.stderr
+    assert "meets 1e-4" in res.stdout
+    with open(out) as f:
+        data = json.load(f)
+    np.testing.assert_allclose(data["achieved"]["omega"], OMEGA_PAPER, rtol=1e-8)

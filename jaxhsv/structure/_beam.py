@@ -53,7 +53,7 @@ class Beam(eqx.Module):
         ei_shape: (k_e,) log-Legendre coefficients of EI(xi) [-], finite.
         point_positions: (K,) positions [ft], each in [0, L].
         point_masses: (K,) masses [slug/ft], each >= 0.
-        n_basis: number of elastic uniform-beam basis functions (static, 3..40).
+        n_basis: number of elastic uniform-beam basis functions (static, 3..40; default 16).
         n_quad: Gauss-Legendre nodes (static; default max(48, 3 n_basis + 24)).
 
     Source: paper §2.1 (assumed modes, free-free beam), SPEC §5; parameterisation ours.
@@ -79,7 +79,7 @@ class Beam(eqx.Module):
         ei_shape=(),
         point_positions=(),
         point_masses=(),
-        n_basis: int = 12,
+        n_basis: int = 16,
         n_quad: int | None = None,
     ):
         if ei is None:

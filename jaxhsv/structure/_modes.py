@@ -168,8 +168,9 @@ def modes(beam: Beam, n_modes: int = 3) -> Modes:
     Args:
         beam: the :class:`Beam` (lengths ft, masses slug/ft per unit span, EI lbf ft^2/ft).
         n_modes: number of elastic modes kept, 1 <= n_modes <= beam.n_basis (default 3, as the
-            paper). Accuracy of mode i needs n_basis comfortably above i (the default 12 gives
-            the first three to < 1e-8 for smooth distributions, see docs/structure.md).
+            paper). Accuracy needs n_basis well above n_modes: exact (to quadrature) for a
+            uniform beam at any n_basis; for the calibrated beam omega_3 is converged to 3e-5 with
+            12, 6e-7 with 16, 7e-9 with 24 (Rayleigh-Ritz upper bounds, see docs/structure.md).
 
     Returns:
         :class:`Modes` with ``omega`` [rad/s] and callable ``phi``, ``dphi``; Phi1, Phi2,
