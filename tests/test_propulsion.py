@@ -491,6 +491,12 @@ def test_float32_in_float32_out_and_close_to_float64():
     np.testing.assert_array_equal(o32.regime, o64.regime)
     for k in ("thrust", "mdot", "p_e", "M_e", "capture_height"):
         np.testing.assert_allclose(getattr(o32, k), getattr(o64, k), rtol=2e-4, err_msg=k)
+    kw = {k: LITERATURE_ENGINE[k] for k in ("tau_1L", "A_d", "eta_c", "f_st", "H_f")}
+    f32 = jnp.float32
+    pm32 = max_phi_before_choking(f32(8.0), f32(46.35), f32(400.42), f32(6.78 * DEG), **kw)
+    pm64 = max_phi_before_choking(8.0, 46.35, 400.42, 6.78 * DEG, **kw)
+    assert pm32.dtype == jnp.float32
+    np.testing.assert_allclose(pm32, pm64, rtol=2e-4)
 
 
 # ------------------------------------------------------------------------------- bad input
