@@ -150,20 +150,19 @@ def table7_state(n_modes: int = 3, speed_of_sound=None):
     return jnp.asarray(x), jnp.asarray(u)
 
 
-def table7_check(models: dict, *, linearize: bool = True) -> dict:
+def table7_check(models: dict, *, trim: bool = True, linearize: bool = True) -> dict:
     """Trim every model at the Table 7 condition and compare with Table 7.
 
     Args:
         models: ``{name: AbstractModel}`` (e.g. fpm, fitted-com, paper-com).
-        linearize: also compute poles if ``jaxhsv.analysis.linearize`` is available.
+        trim: trim each model (else only the state derivative at the Table 7 point).
+        linearize: also compute poles of converged trims (``jaxhsv.analysis.linearize``).
 
     Returns:
         ``{name: {"xdot_at_table7": [...], "trim": {...} or {"error": str}, "poles": [...]}}``
         and ``"markdown"``. ``xdot_at_table7`` is the state derivative at the paper's trim point
         (zero for a model that reproduces it).
     """
-    import jax.numpy as jnp
-
     from ..dynamics import eom
 
     out = {}
@@ -171,32 +170,37 @@ def table7_check(models: dict, *, linearize: bool = True) -> dict:
         rec = {}
         x, u = table7_state(m.n_modes, m.speed_of_sound)
         rec["xdot_at_table7"] = np.asarray(eom(m, x, u)).tolist()
+        if not trim:
+            out[name] = rec
+            continue
         try:
-            from ..analysis import trim
+            from ..analysis import trim as trim_fn
 
-            tr = trim(m, mach=TABLE7["mach"], altitude=TABLE7["h"])
-            rec["trim"] = {
-                "result": int(np.asarray(tr.result)),
-                "message": tr.message() if hasattr(tr, "message") else "",
-                "alpha_deg": float(np.degrees(tr.alpha)),
-                "delta_e_deg": float(np.degrees(tr.delta_e)),
-                "phi": float(tr.phi),
-                "eta": np.asarray(tr.eta).tolist(),
-                "residual_norm": float(tr.residual_norm),
-            }
-            if linearize:
-                try:
-                    from ..analysis import linearize as lin, poles
-
-                    ss = lin(m, tr)
-                    p = np.asarray(poles(ss))
-                    rec["poles"] = [[float(z.real), float(z.imag)] for z in p]
-                except ImportError:
-                    rec["poles"] = None
-        except Exception as exc:  # trim unavailable or failed: report, never hide
+            tr = trim_fn(m, mach=TABLE7["mach"], altitude=TABLE7["h"])
+        except Exception as exc:  # trim unavailable or raised: report, never hide
             rec["trim"] = {"error": f"{type(exc).__name__}: {exc}"}
+            out[name] = rec
+            continue
+        code = int(np.asarray(tr.result))
+        rec["trim"] = {
+            "result": code,
+            "message": tr.message() if hasattr(tr, "message") else "",
+            "alpha_deg": float(np.degrees(tr.alpha)),
+            "delta_e_deg": float(np.degrees(tr.delta_e)),
+            "phi": float(tr.phi),
+            "eta": np.asarray(tr.eta).tolist(),
+            "residual_norm": float(tr.residual_norm),
+        }
+        rec["poles"] = None
+        if linearize and code == 0:
+            try:
+                from ..analysis import linearize as lin, poles
+
+                p = np.asarray(poles(lin(m, tr)))
+                rec["poles"] = [[float(z.real), float(z.imag)] for z in p]
+            except Exception as exc:
+                rec["poles_error"] = f"{type(exc).__name__}: {exc}"
         out[name] = rec
-    del jnp
     out["markdown"] = _trim_markdown(out)
     return out
 
@@ -211,13 +215,23 @@ def _trim_markdown(d) -> str:
     for name, rec in d.items():
         if name == "markdown":
             continue
-        t = rec.get("trim", {})
-        if "error" in t:
-            lines.append(f"| {name} | failed: {t['error'][:80]} | | | | | | | |")
+        t = rec.get("trim")
+        if t is None:
+            xd = rec["xdot_at_table7"]
+            lines.append(
+                f"| {name} | not trimmed; xdot at Table 7: Vdot = {_fmt(xd[0], 4)} ft/s², "
+                f"alphadot = {_fmt(xd[1], 4)} rad/s, Qdot = {_fmt(xd[2], 4)} rad/s² "
+                "| | | | | | | |"
+            )
             continue
+        if "error" in t:
+            lines.append(f"| {name} | error: {t['error'][:80]} | | | | | | | |")
+            continue
+        if t["result"] != 0:
+            t = dict(t, message=t["message"].replace("|", "/"))
         eta = list(t.get("eta", [])) + [None] * 3
         lines.append(
-            f"| {name} | code {t['result']} | {_fmt(t['alpha_deg'], 5)} | "
+            f"| {name} | {'converged' if t['result'] == 0 else 'NOT converged, code ' + str(t['result'])} | {_fmt(t['alpha_deg'], 5)} | "
             f"{_fmt(t['delta_e_deg'], 5)} | {_fmt(t['phi'], 5)} | {_fmt(eta[0], 4)} | "
             f"{_fmt(eta[1], 4)} | {_fmt(eta[2], 4)} | {_fmt(t['residual_norm'], 3)} |"
         )
