@@ -388,8 +388,10 @@ def scramjet_engine(
             below the detachment angle.
         phi: fuel equivalence ratio [-], >= 0 (0 = no heat addition).
         L_f: forebody length nose -> inlet along the engine axis [ft], > 0 (SPEC section 4).
-        tau_1L: lower forebody angle to the engine axis [rad], in [0, pi/2); the cowl shock turns
-            the flow by this angle (paper section 2.3: inflow parallel to the body axis).
+        tau_1L: angle of the forebody ramp to the engine axis [rad], in [0, pi/2); the cowl
+            shock turns the flow by this angle (paper section 2.3: inflow parallel to the body
+            axis). Pass the rigid tau_1L for an engine frame that rotates with the bent forebody,
+            or tau_1L + dtau_1 for an engine axis fixed to the rigid body (docs/propulsion.md).
         h_i: inlet height, cowl lip below the forebody end normal to the engine axis [ft], > 0.
         A_d: diffuser exit/inlet area ratio [-], > 0.
         A_n: internal nozzle exit/inlet area ratio [-], > 0.
