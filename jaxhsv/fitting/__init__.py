@@ -5,6 +5,7 @@ See docs/data.md. ``fit`` (optax or exact), ``goodness_of_fit``, the term librar
 """
 
 from ..models.com import CoefficientSet as CoefficientSet
+from .compare import compare as compare, table7_check as table7_check
 from .lsq import FitError as FitError, fit as fit, goodness_of_fit as goodness_of_fit
 from .terms import (
     FORCES as FORCES,
