@@ -540,6 +540,7 @@ def test_bad_points_inside_vmap_are_nan_and_flagged():
         (dict(delta_fb=-40.0 * DEG), Regime.PRANDTL_MEYER_LIMIT),  # nu(8) + 40 deg > nu_max
         (dict(M_inf=3.0, delta_fb=34.0 * DEG), Regime.INLET_UNSTART),  # weak shock, M1 < 1
         (dict(M_inf=2.0, tau_1L=20.0 * DEG, delta_fb=20 * DEG), Regime.INLET_UNSTART),
+        (dict(tau_1L=-0.5 * DEG), Regime.INLET_UNSTART),  # tau_1L + dtau_1 < 0 from the FPM
     ]
     out = run([_vec(**c) for c, _ in cases])
     for i, (c, flag) in enumerate(cases):
