@@ -610,3 +610,30 @@ def test_random_points_invariants_and_oracle():
         ref = _oracle(*pts[i])
         np.testing.assert_allclose(out.stations.M[i], ref["M"], rtol=1e-7)
         np.testing.assert_allclose(out.thrust[i], ref["thrust"], rtol=1e-7)
+
+
+@pytest.mark.slow
+def test_jacobians_finite_on_random_valid_points():
+    # Finite forward-mode Jacobians (all 14 inputs) on 256 random points across the ranges of
+    # the randomised test, including points within 1e-3 of phi_max and of delta_fb = 0.
+    rng = np.random.default_rng(7)
+    pts = []
+    for k in range(256):
+        d = rng.uniform(-4.0, 14.0) * DEG if k % 4 else rng.choice([-1e-4, 0.0, 1e-4]) * DEG
+        pts.append(
+            _vec(
+                M_inf=rng.uniform(5.0, 11.0),
+                delta_fb=d,
+                phi=rng.uniform(0.0, 1.2),
+                tau_1L=rng.uniform(3.0, 9.0) * DEG,
+                A_d=rng.uniform(0.9, 1.5),
+                gamma=rng.uniform(1.3, 1.4),
+            )
+        )
+    X = jnp.asarray(pts)
+    pm = np.asarray(jax.jit(jax.vmap(lambda x: _engine_from_vec(x.at[4].set(0.0)).phi_choke))(X))
+    X = X.at[::5, 4].set(jnp.asarray(pm[::5] * (1 - 1e-3)))
+    J = np.asarray(_jac_batched(X))  # the same jitted function, compiled for 256 rows
+    ok = np.asarray(jax.vmap(lambda x: _engine_from_vec(x).valid)(X))
+    assert ok.sum() > 100
+    assert np.all(np.isfinite(J[ok]))
