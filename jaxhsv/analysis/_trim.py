@@ -10,10 +10,10 @@ Residuals, each scaled to a dimensionless number of order one per unit error (ou
 
 Bounds by a smooth reparameterisation, p = lo + (hi - lo)(1 + tanh z)/2, so every iterate is in
 range and an infeasible request drives z to large |z| instead of leaving the valid domain. The
-default solver is optimistix's Newton on the AD Jacobian (fast, quadratic); if Newton does not
-converge (for example it diverges where a bound makes the Jacobian singular) Levenberg-Marquardt
-restarts from the better of the guess and Newton's last point: it stays finite at a bound, so the
-diagnostics can say which residual could not be zeroed. Convergence is decided *here*,
+default solver is optimistix's Dogleg (a trust-region Gauss-Newton/steepest-descent blend on the
+AD Jacobian): quadratic near a zero-residual root, and it stays finite where a bound makes the
+Jacobian singular, so the diagnostics can say which residual could not be zeroed (plain Newton
+diverges there; it is available as solver='newton'). Convergence is decided *here*,
 from the residual at the returned point, never from the solver's flag alone. Derivatives of the
 trim with respect to any model parameter, V or h come from optimistix's ``ImplicitAdjoint``
 (implicit function theorem), i.e. they are exact for the converged trim.
@@ -222,69 +222,46 @@ def _scaled_residual(model, V, h, p):
 
 
 def _default_guess(model, V, h, lo, hi, dt):
-    """Default starting point (ours): alpha 1.5 deg, delta_e 5 deg, phi 0.4 (inside any sane
-    bounds), eta from the static modal balance eta = N / omega^2 at eta = 0."""
+    """Default starting point (ours): alpha 1.5 deg, delta_e 5 deg, phi 0.4 (moved inside the
+    bounds if needed), eta = 0. (No model evaluation: for the physics-based model every
+    evaluation in the trim graph is a large inlined copy.)"""
+    del V, h
     p3 = jnp.asarray([1.5 * DEG, 5.0 * DEG, 0.4], dt)
-    p3 = jnp.clip(p3, jnp.asarray(lo, dt) + 0.05 * (hi - lo), jnp.asarray(hi, dt) - 0.05 * (hi - lo))
-    n = model.n_modes
-    p = jnp.concatenate([p3, jnp.zeros((n,), dt)])
-    if n:
-        x, u = trim_state(n, V, h, p)
-        xdot, _ = eom_and_forces(model, x, u)
-        N = xdot[6::2][:n]  # = N_i at eta = 0, eta_dot = 0
-        p = jnp.concatenate([p3, N / jnp.asarray(model.omega, dt) ** 2])
-    return p
+    lo = jnp.asarray(lo, dt)
+    hi = jnp.asarray(hi, dt)
+    p3 = jnp.clip(p3, lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
+    return jnp.concatenate([p3, jnp.zeros((model.n_modes,), dt)])
 
 
 def _make_solver(solver, rtol, atol):
-    if solver is None or solver == "auto":
-        return None
+    if solver is None or solver == "dogleg":
+        return optx.Dogleg(rtol=rtol, atol=atol)
     if solver == "lm":
         return optx.LevenbergMarquardt(rtol=rtol, atol=atol)
     if solver == "newton":
         return optx.Newton(rtol=rtol, atol=atol)
-    if solver == "dogleg":
-        return optx.Dogleg(rtol=rtol, atol=atol)
     if isinstance(solver, str):
-        raise ValueError(f"solver={solver!r} is not one of 'auto', 'lm', 'newton', 'dogleg' "
+        raise ValueError(f"solver={solver!r} is not one of 'dogleg', 'lm', 'newton' "
                          "(or pass an optimistix solver)")
     return solver
 
 
-def _solve(fn, solver, z0, args, max_steps, tol, rtol):
-    """Root solve; ``solver=None`` is Newton, then Levenberg-Marquardt if Newton failed."""
-    if solver is not None:
-        sol = optx.root_find(fn, solver, z0, args=args, max_steps=max_steps, throw=False)
-        return sol.value, sol.stats["num_steps"], sol.result == optx.RESULTS.max_steps_reached
+def _solve(fn, solver, z0, args, max_steps):
+    """One optimistix root solve (implicit adjoint). Least-squares solvers run in the default
+    float dtype: optimistix keeps their trust-region radius in that dtype, which breaks float32
+    problems when x64 is on (the float32 result is cast back)."""
     dt = z0.dtype
-    sol1 = optx.root_find(fn, optx.Newton(rtol=rtol, atol=rtol), z0, args=args,
-                          max_steps=min(max_steps, 30), throw=False)
-    z1 = sol1.value
-    r1 = fn(z1, args)
-    r0 = fn(z0, args)
-    n1 = jnp.max(jnp.abs(r1))
-    ok1 = jnp.all(jnp.isfinite(z1)) & (n1 <= tol)
-
-    def newton_ok(_):
-        return z1, jnp.zeros((), jnp.int32), jnp.zeros((), bool)
-
-    def fallback(_):
-        better = jnp.all(jnp.isfinite(z1)) & (n1 < jnp.max(jnp.abs(r0)))
-        zs = jnp.where(better, z1, z0)
-        # Run in the default float dtype: optimistix's LM keeps its damping in that dtype,
-        # which breaks float32 problems when x64 is on (float32 results are cast back).
+    if isinstance(solver, optx.AbstractLeastSquaresSolver):
         wide = jnp.result_type(float)
-        args_w = jax.tree_util.tree_map(
+        args = jax.tree_util.tree_map(
             lambda a: a.astype(wide) if eqx.is_inexact_array(a) else a, args)
         fn_w = lambda z, a: fn(z, a).astype(wide)
-        lm = optx.LevenbergMarquardt(rtol=rtol, atol=rtol)
-        sol2 = optx.root_find(fn_w, lm, zs.astype(wide), args=args_w, max_steps=max_steps,
-                              throw=False)
-        return (sol2.value.astype(dt), jnp.asarray(sol2.stats["num_steps"], jnp.int32),
-                sol2.result == optx.RESULTS.max_steps_reached)
-
-    z, n2, hit = jax.lax.cond(ok1, newton_ok, fallback, None)
-    return z, jnp.asarray(sol1.stats["num_steps"], jnp.int32) + n2, hit
+        sol = optx.root_find(fn_w, solver, z0.astype(wide), args=args, max_steps=max_steps,
+                             throw=False)
+    else:
+        sol = optx.root_find(fn, solver, z0, args=args, max_steps=max_steps, throw=False)
+    return (sol.value.astype(dt), jnp.asarray(sol.stats["num_steps"], jnp.int32),
+            sol.result == optx.RESULTS.max_steps_reached)
 
 
 @eqx.filter_jit
@@ -307,11 +284,12 @@ def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
         lo_, hi_ = jnp.asarray(lo, z.dtype), jnp.asarray(hi, z.dtype)
         return _scaled_residual(mdl, V_, h_, _to_phys(z, lo_, hi_))[0]
 
-    stol = float(np.finfo(dt).eps ** 0.75)
-    z, iters, max_steps_hit = _solve(fn, solver, z0, (model, V, h), max_steps, tol, stol)
+    z, iters, max_steps_hit = _solve(fn, solver, z0, (model, V, h), max_steps)
     p = _to_phys(z, lo, hi)
     r, (xdot, regime) = _scaled_residual(model, V, h, p)
     # Diagnostics do not need derivatives (and cond's SVD would give NaN ones at degeneracy).
+    # (For a big model every extra evaluation is another inlined copy of its graph, so the
+    # Jacobian is taken with the residual as aux instead of evaluating separately.)
     p_sg = jax.lax.stop_gradient(p)
     J = jax.jacfwd(lambda q: _scaled_residual(jax.lax.stop_gradient(model), V, h, q)[0])(p_sg)
     J = jax.lax.stop_gradient(J)
@@ -401,8 +379,8 @@ def trim(
         bounds: ``TrimBounds`` (default |alpha| < 10 deg, |delta_e| < 30 deg, 0 < phi < 1.5).
         throw: raise ``TrimError`` (with an explanation) if the trim does not converge.
         max_steps: solver step limit.
-        solver: 'auto' (default: Newton, then Levenberg-Marquardt from the better point if
-            Newton did not converge), 'newton', 'lm', 'dogleg', or any optimistix root-finder /
+        solver: 'dogleg' (default, optimistix's trust-region Dogleg on the AD Jacobian),
+            'newton', 'lm' (Levenberg-Marquardt), or any optimistix root-finder /
             least-squares solver instance.
         tol: acceptance tolerance on the max scaled residual (default sqrt(eps) of the dtype).
 

@@ -1,0 +1,60 @@
+"""Models by name, for the CLI and scripts (lazy imports, so a missing model is a clear error).
+
+Names: ``fpm`` (physics-based model of a vehicle), ``paper-com`` (the paper's Tables 2-6 as
+printed), ``parker-com`` (Parker et al. 2007 rigid COM), ``fitted-com`` (eq. 30 fitted to our
+physics-based model).
+"""
+
+import importlib
+
+from .base import AbstractModel
+
+
+MODEL_NAMES = ("fpm", "paper-com", "parker-com", "fitted-com")
+VEHICLE_NAMES = ("calibrated", "literature")
+
+
+def _vehicle(name):
+    vmod = importlib.import_module("jaxhsv.vehicle")
+    if name == "calibrated":
+        return vmod.calibrated_vehicle()
+    if name == "literature":
+        return vmod.literature_vehicle()
+    if hasattr(name, "beam"):  # a Vehicle instance
+        return name
+    raise ValueError(f"vehicle={name!r} is not one of {list(VEHICLE_NAMES)} (or a Vehicle)")
+
+
+def get_model(name: str, vehicle="calibrated") -> AbstractModel:
+    """Build a model by name.
+
+    Args:
+        name: one of 'fpm', 'paper-com', 'parker-com', 'fitted-com'.
+        vehicle: 'calibrated' (default, the paper-calibrated vehicle), 'literature', or a
+            ``jaxhsv.vehicle.Vehicle``; used by 'fpm' only (the COMs carry their own constants:
+            'fitted-com' those of the vehicle it was fitted to, 'paper-com' and 'parker-com'
+            Parker's [parker]).
+
+    Returns:
+        An ``AbstractModel``.
+
+    Raises:
+        ValueError: unknown name or vehicle, or the model's module/data is not available (the
+            message says which and why).
+    """
+    if name not in MODEL_NAMES:
+        raise ValueError(f"model={name!r} is not one of {list(MODEL_NAMES)}")
+    try:
+        if name == "parker-com":
+            from .parker import ParkerCOM
+
+            return ParkerCOM()
+        if name == "fpm":
+            mod = importlib.import_module("jaxhsv.models.fpm")
+            return mod.PhysicsModel(_vehicle(vehicle))
+        com = importlib.import_module("jaxhsv.models.com")
+        if name == "paper-com":
+            return com.paper_com()
+        return com.fitted_com()
+    except (ImportError, AttributeError, FileNotFoundError) as exc:
+        raise ValueError(f"model {name!r} is not available in this installation: {exc}") from exc
