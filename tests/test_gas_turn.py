@@ -1,0 +1,162 @@
+"""The signed-turning-angle primitive ``jaxhsv.gas.turn`` used by the panel aerodynamics.
+
+Independent checks: the branches equal oblique_shock / expansion; the linear (Ackeret) slope of
+p2/p1 from both sides of delta = 0; Busemann's second-order coefficient, which shock and
+expansion share (Anderson, *Modern Compressible Flow*, sec. 9.8; Liepmann & Roshko, sec. 4.16):
+    p2/p1 - 1 = C1 delta + C2 delta^2 + O(delta^3),
+    C1 = gamma M^2/sqrt(M^2-1), C2 = gamma M^2 ((gamma+1) M^4 - 4(M^2-1)) / (4 (M^2-1)^2).
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from jax.test_util import check_grads
+
+from jaxhsv import Regime, gas
+
+
+D = np.pi / 180
+FIELDS = ("M2", "p_ratio", "T_ratio", "rho_ratio", "p0_ratio", "beta")
+
+
+def c1(M, g):
+    return g * M**2 / np.sqrt(M**2 - 1)
+
+
+def c2(M, g):
+    return g * M**2 * ((g + 1) * M**4 - 4 * (M**2 - 1)) / (4 * (M**2 - 1) ** 2)
+
+
+def test_branches_equal_the_primitives():
+    M = jnp.array([1.5, 3.0, 8.0, 3.0, 8.0, 2.0])
+    d = jnp.array([0.1, 0.3, 0.5, -0.2, -0.6, 0.0])
+    for g in (1.2, 1.4):
+        r = gas.turn(M, d, gamma=g)
+        sh = gas.oblique_shock(M[:3], d[:3], gamma=g)
+        ex = gas.expansion(M[3:5], -d[3:5], gamma=g)
+        # rtol 1e-12: the same formulas, fused differently by XLA inside turn's jit
+        for f in ("M2", "p_ratio", "T_ratio", "rho_ratio", "p0_ratio", "beta"):
+            np.testing.assert_allclose(getattr(r, f)[:3], getattr(sh, f), rtol=1e-12)
+        for f in ("M2", "p_ratio", "T_ratio", "rho_ratio"):
+            np.testing.assert_allclose(getattr(r, f)[3:5], getattr(ex, f), rtol=1e-12)
+        np.testing.assert_allclose(r.p0_ratio[3:], 1.0, rtol=0)
+        # delta <= 0: beta is the Mach angle (leading wave of the fan / the delta -> 0 shock)
+        np.testing.assert_allclose(r.beta[3:], np.arcsin(1 / M[3:]), rtol=1e-14)
+        np.testing.assert_allclose(
+            [r.M2[5], r.p_ratio[5], r.T_ratio[5], r.rho_ratio[5]], [2.0, 1, 1, 1], rtol=1e-14
+        )
+        assert np.all(np.asarray(r.regime) == 0)
+
+
+def test_continuous_and_second_order_through_zero():
+    M = np.array([1.3, 2.0, 5.0, 10.0])
+    for g in (1.2, 1.4):
+        for d in (1e-9, 1e-4, 1e-3, 1e-2):
+            pp = np.asarray(gas.turn(M, np.full(4, d), gamma=g).p_ratio)
+            pm = np.asarray(gas.turn(M, np.full(4, -d), gamma=g).p_ratio)
+            # first order (odd part) and second order (even part): shock and expansion agree
+            # odd part: C1 delta + O(delta^3); allow the cubic term generously
+            err = np.abs((pp - pm) / (2 * d) / c1(M, g) - 1)
+            assert np.all(err <= 1e-6 + 25 * d**2), err
+            even = 0.5 * (pp + pm) - 1.0
+            if d >= 1e-4:
+                # even part = C2 delta^2 + O(delta^3) (the cubic terms of shock and expansion
+                # differ), so the relative error must shrink like delta: measured <= 0.29 delta
+                err2 = np.abs(even / d**2 / c2(M, g) - 1)
+                assert np.all(err2 <= 0.5 * d), err2
+
+
+def test_one_sided_derivatives_at_zero_equal_linear_theory():
+    M = jnp.array([1.2, 1.5, 2.0, 5.0, 20.0])
+    for g in (1.1, 1.4):
+        f = jax.vmap(jax.grad(lambda m, d, g=g: gas.turn(m, d, gamma=g).p_ratio, argnums=1))
+        for d0 in (0.0, 1e-10, -1e-10):
+            np.testing.assert_allclose(f(M, jnp.full_like(M, d0)), c1(np.asarray(M), g), rtol=1e-8)
+        # dp/dM at delta = 0 is 0 (both branches give the freestream), finite
+        fm = jax.vmap(jax.grad(lambda m, d, g=g: gas.turn(m, d, gamma=g).p_ratio, argnums=0))
+        np.testing.assert_allclose(fm(M, 0.0 * M), 0.0, atol=1e-12)
+    # T, rho, M2 derivatives at 0 are finite and equal from both sides too
+    for name in ("M2", "T_ratio", "rho_ratio"):
+        f = jax.vmap(jax.grad(lambda m, d, name=name: getattr(gas.turn(m, d), name), argnums=1))
+        at0 = np.asarray(f(M, 0.0 * M))
+        assert np.all(np.isfinite(at0))
+        np.testing.assert_allclose(np.asarray(f(M, 0.0 * M + 1e-9)), at0, rtol=1e-6)
+        np.testing.assert_allclose(np.asarray(f(M, 0.0 * M - 1e-9)), at0, rtol=1e-6)
+
+
+def test_check_grads_both_branches():
+    M = jnp.array([2.0, 4.0, 6.0, 1.5])
+    d = jnp.array([0.2, -0.3, 0.05, -0.1])
+    check_grads(
+        lambda m, dd: gas.turn(m, dd).p_ratio, (M, d), order=1, modes=("fwd", "rev"), eps=1e-6
+    )
+    check_grads(
+        lambda m, dd, g: gas.turn(m, dd, gamma=g).M2,
+        (M, d, jnp.array([1.4, 1.2, 1.3, 1.1])),
+        order=1,
+        modes=("fwd", "rev"),
+        eps=1e-6,
+    )
+
+
+def test_flags_nan_and_never_raise():
+    nu3 = float(gas.prandtl_meyer(3.0))
+    M = jnp.array([3.0, 3.0, 1.0, 0.7, jnp.nan, 3.0, -jnp.inf])
+    d = jnp.array([40 * D, -(gas.nu_max() - nu3) - 0.01, 0.1, -0.1, 0.1, jnp.inf, jnp.nan])
+    r = gas.turn(M, d)  # concrete and out of domain: flags only
+    assert [int(c) for c in r.regime] == [
+        int(Regime.DETACHED_SHOCK),
+        int(Regime.PRANDTL_MEYER_LIMIT),
+        int(Regime.SUBSONIC),
+        int(Regime.SUBSONIC),
+        int(Regime.NONFINITE_INPUT),
+        int(Regime.NONFINITE_INPUT),
+        int(Regime.NONFINITE_INPUT),
+    ]
+    for f in FIELDS:
+        assert np.all(np.isnan(np.asarray(getattr(r, f))))
+    # gradients at invalid points (NaN masked by the caller) are finite, so a batch with a few
+    # bad points does not poison the gradient of the rest
+    g = jax.vmap(jax.grad(lambda m, dd: jnp.nan_to_num(gas.turn(m, dd).p_ratio), argnums=(0, 1)))(
+        M, d
+    )
+    assert np.all(np.isfinite(np.asarray(g)))
+    with pytest.raises(ValueError, match="gamma"):
+        gas.turn(3.0, 0.1, gamma=0.5)
+
+
+def test_invariants_random():
+    rng = np.random.default_rng(11)
+    M = np.exp(rng.uniform(np.log(1.05), np.log(25.0), 2000))
+    tmax = np.asarray(gas.max_deflection(M))
+    room = gas.nu_max() - np.asarray(gas.prandtl_meyer(M))  # expansion room before vacuum
+    u = rng.uniform(-1.0, 1.0, 2000)
+    d = np.where(u > 0, u * tmax, 0.999 * u * room)
+    r = gas.turn(M, d)
+    comp = d > 0
+    assert np.all(np.asarray(r.regime) == 0)
+    p0 = np.asarray(r.p0_ratio)
+    assert np.all(p0[comp] <= 1.0 + 1e-15) and np.all(p0[~comp] == 1.0)
+    p = np.asarray(r.p_ratio)
+    assert np.all(p[comp] > 1.0) and np.all(p[~comp] <= 1.0)
+    # pressure increases monotonically with delta at fixed M
+    dd = np.linspace(-0.5, 0.9, 301) * float(gas.max_deflection(4.0))
+    pp = np.asarray(gas.turn(np.full_like(dd, 4.0), dd).p_ratio)
+    assert np.all(np.diff(pp) > 0)
+
+
+def test_float32_and_vmap_loop():
+    M = jnp.asarray([2.0, 3.0, 6.0], jnp.float32)
+    d = jnp.asarray([0.1, -0.2, 0.0], jnp.float32)
+    r = gas.turn(M, d)
+    r64 = gas.turn(np.asarray(M, np.float64), np.asarray(d, np.float64))
+    for f in FIELDS:
+        assert getattr(r, f).dtype == jnp.float32
+        np.testing.assert_allclose(getattr(r, f), getattr(r64, f), rtol=2e-5)
+    assert r.regime.dtype == jnp.int32
+    vm = jax.vmap(gas.turn)(np.asarray(M, np.float64), np.asarray(d, np.float64))
+    for i in range(3):
+        one = gas.turn(float(M[i]), float(d[i]))
+        for f in FIELDS:
+            np.testing.assert_allclose(getattr(vm, f)[i], getattr(one, f), rtol=1e-14)
