@@ -373,15 +373,21 @@ def test_vmap_equals_loop():
 def test_float32_in_float32_out():
     b64 = _beam()
     b32 = jax.tree_util.tree_map(lambda x: x.astype(jnp.float32), b64)
-    m32, m64 = modes(b32), modes(b64)
+    m32 = modes(b32)
     assert m32.omega.dtype == jnp.float32
     assert m32.phi(3.0).dtype == jnp.float32
     assert m32.Phi1.dtype == jnp.float32
     d1, _ = m32.delta_tau(jnp.asarray(ETA_TABLE7, jnp.float32))
     assert d1.dtype == jnp.float32
-    np.testing.assert_allclose(np.asarray(m32.omega), np.asarray(m64.omega), rtol=2e-4)
-    np.testing.assert_allclose(np.asarray(m32.Phi1), np.asarray(m64.Phi1), rtol=2e-3)
     assert modes(b64).omega.dtype == jnp.float64
+    # the flexibility-form eigen-solve keeps float32 at ~1e-7 relative for the kept modes
+    # (the mass-Cholesky form lost 1e-4..1e-3 at n_basis 24..40: regression guard)
+    for big64 in (b64, calibrated_beam()):
+        big32 = jax.tree_util.tree_map(lambda x: x.astype(jnp.float32), big64)
+        a32, a64 = modes(big32), modes(big64)
+        np.testing.assert_allclose(np.asarray(a32.omega), np.asarray(a64.omega), rtol=3e-6)
+        np.testing.assert_allclose(np.asarray(a32.Phi1), np.asarray(a64.Phi1), rtol=1e-5)
+        np.testing.assert_allclose(np.asarray(a32.Phi2), np.asarray(a64.Phi2), rtol=1e-5)
 
 
 def test_import_creates_no_jax_arrays_and_respects_late_x64():

@@ -11,8 +11,10 @@ SPEC §5. Method (ours where the paper is silent):
    x = Q v with Q = [-M_RR^-1 M_RE; I] and (K_EE) v = lambda (M_EE - M_ER M_RR^-1 M_RE) v.
    This drops the two zero eigenvalues *before* ``eigh``, so the degenerate zero pair never
    enters eigh's derivative (whose 1/(lambda_i - lambda_j) terms would be infinite).
-4. Cholesky reduction M~ = C C^T, A = C^-1 K~ C^-T, ``jnp.linalg.eigh``; v = C^-T y is then
-   mass-normalised. Keep the lowest ``n_modes``; sign so phi_i(0) > 0 (SPEC §1).
+4. Cholesky reduction, in flexibility form: K_EE = G G^T, B = G^-1 M~ G^-T, ``jnp.linalg.eigh``
+   gives mu = 1/lambda; the largest mu are the lowest modes, which this form resolves to
+   relative accuracy ~eps (float32 too). v = G^-T y / sqrt(mu) is mass-normalised. Keep the
+   lowest ``n_modes``; sign so phi_i(0) > 0 (SPEC §1).
 """
 
 import equinox as eqx
@@ -149,16 +151,24 @@ def _solve(beam: Beam, n_modes: int):
     x = jnp.linalg.solve(m_rr, m_re)  # (2, n): rigid part of the M-orthogonal complement
     m_t = m_ee - m_re.T @ x
     m_t = 0.5 * (m_t + m_t.T)
-    c = jnp.linalg.cholesky(m_t)
-    a = jsl.solve_triangular(c, k_ee, lower=True)
-    a = jsl.solve_triangular(c, a.T, lower=True)  # C^-1 K C^-T (K symmetric)
-    a = 0.5 * (a + a.T)
-    lam, y = jnp.linalg.eigh(a)
-    v = jsl.solve_triangular(c.T, y[:, :n_modes], lower=False)
+    # Flexibility form (ours): Cholesky of the elastic stiffness K_EE = G G^T and eigh of
+    # B = G^-1 M~ G^-T, whose eigenvalues are mu = 1/lambda. eigh's absolute error is
+    # eps * max|mu| = eps / lambda_1, so the *lowest* modes -- the ones kept -- come out with
+    # relative accuracy ~eps, instead of eps * lambda_max / lambda_1 with the mass-Cholesky form
+    # (which in float32 cost 1e-3 in Phi at n_basis = 40).
+    g = jnp.linalg.cholesky(0.5 * (k_ee + k_ee.T))
+    bm = jsl.solve_triangular(g, m_t, lower=True)
+    bm = jsl.solve_triangular(g, bm.T, lower=True)  # G^-1 M~ G^-T (M~ symmetric)
+    bm = 0.5 * (bm + bm.T)
+    mu, y = jnp.linalg.eigh(bm)  # ascending in mu = descending in lambda
+    mu = mu[::-1][:n_modes]
+    y = y[:, ::-1][:, :n_modes]
+    v = jsl.solve_triangular(g.T, y, lower=False) / jnp.sqrt(mu)  # mass-normalised: v^T M~ v = 1
+    lam = 1.0 / mu
     coeffs = jnp.concatenate([-x @ v, v], axis=0)
     phi0 = basis_jax(jnp.zeros((), lam.dtype), beam.n_basis, 0) @ coeffs
     coeffs = coeffs * jnp.where(phi0 < 0, -1.0, 1.0).astype(coeffs.dtype)
-    omega = jnp.sqrt(lam[:n_modes])
+    omega = jnp.sqrt(lam)
     return Modes(omega, coeffs, beam.length, beam.n_basis)
 
 
