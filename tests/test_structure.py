@@ -485,6 +485,9 @@ def test_validation_skipped_under_tracing():
 
     g = jax.grad(f)(2.0e8)
     assert np.isfinite(float(g)) and float(g) > 0
+    # the default EI is a constant, so a traced m0 works too: d omega_1 / d m0 = -omega_1/(2 m0)
+    g = jax.grad(lambda m: modes(Beam(100.0, m)).omega[0])(3.0)
+    assert float(g) == pytest.approx(-OMEGA_PAPER[0] / 6.0, rel=1e-9)
 
 
 def test_end_slope_signs_oscillation_property():

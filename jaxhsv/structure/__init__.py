@@ -13,6 +13,7 @@ from ._beam import (
     Beam as Beam,
     calibrated_beam as calibrated_beam,
     literature_beam as literature_beam,
+    literature_ei as literature_ei,
     load_beam as load_beam,
     mass_distribution as mass_distribution,
     stiffness_distribution as stiffness_distribution,

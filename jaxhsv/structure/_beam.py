@@ -49,7 +49,8 @@ class Beam(eqx.Module):
         length: L [ft], > 0. Default 100 ft [lit].
         mass_per_length: m0 [slug/ft per ft of length, i.e. slug/ft^2 per unit span], > 0.
         mass_shape: (k_m,) log-Legendre coefficients of m(xi) [-], finite.
-        ei: EI0 [lbf ft^2 per ft of span], > 0.
+        ei: EI0 [lbf ft^2 per ft of span], > 0. Default (None): the literature value
+            :func:`literature_ei` = 2.3362e8, whatever m0 and L are.
         ei_shape: (k_e,) log-Legendre coefficients of EI(xi) [-], finite.
         point_positions: (K,) positions [ft], each in [0, L].
         point_masses: (K,) masses [slug/ft], each >= 0.
@@ -82,10 +83,8 @@ class Beam(eqx.Module):
         n_basis: int = 16,
         n_quad: int | None = None,
     ):
-        if ei is None:
-            ei = _ei_for_omega1(
-                OMEGA_PAPER[0], float(np.asarray(mass_per_length)), float(np.asarray(length))
-            )
+        if ei is None:  # the literature value (a constant: it does not follow m0 or L)
+            ei = literature_ei()
         dtype = jnp.result_type(length, mass_per_length, ei, float)
         f = lambda v: jnp.asarray(v, dtype=dtype)
         self.length = f(length)
@@ -126,10 +125,14 @@ class Beam(eqx.Module):
         _validate.check_range("point_masses", self.point_masses, 0.0, None, unit="slug/ft")
 
 
-def _ei_for_omega1(omega1, m, length):
-    # Uniform free-free beam: omega_1 = b_1^2 sqrt(EI / (m L^4))  =>  EI = omega_1^2 m L^4 / b_1^4.
+def literature_ei() -> float:
+    """EI of the literature beam [lbf ft^2/ft]: 2.3362e8 (ours).
+
+    Chosen so that the uniform 300 slug/ft, 100 ft beam has omega_1 = 19.7437 rad/s (paper
+    eq. 27): omega_1 = b_1^2 sqrt(EI / (m L^4))  =>  EI = omega_1^2 m L^4 / b_1^4.
+    """
     b1 = float(free_free_roots(1)[0])
-    return omega1**2 * m * length**4 / b1**4
+    return OMEGA_PAPER[0] ** 2 * (M_TOTAL_PARKER / L_LIT) * L_LIT**4 / b1**4
 
 
 def mass_distribution(beam: Beam, xi):
@@ -177,7 +180,7 @@ def literature_beam(n_basis: int = 12) -> Beam:
     A uniform beam cannot match the paper's omega_2, omega_3 (frequency ratios 2.757, 5.404
     versus 2.420, 4.803); see :func:`calibrated_beam`.
     """
-    return Beam(L_LIT, M_TOTAL_PARKER / L_LIT, None, n_basis=n_basis)
+    return Beam(L_LIT, M_TOTAL_PARKER / L_LIT, literature_ei(), n_basis=n_basis)
 
 
 CALIBRATION_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "calibrated_beam.json")
@@ -221,6 +224,7 @@ __all__ = [
     "literature_beam",
     "calibrated_beam",
     "load_beam",
+    "literature_ei",
     "M_TOTAL_PARKER",
     "OMEGA_PAPER",
     "ETA_TABLE7",
