@@ -341,6 +341,30 @@ def test_gradient_analytic_scalings_uniform_beam():
     assert np.all(np.asarray(g.mass_shape)[:, 1] < -1e-3 * om)
 
 
+_DTAU = eqx.filter_jit(lambda t: jnp.stack(modes(t).delta_tau(jnp.asarray(ETA_TABLE7))))
+
+
+def test_gradient_of_delta_tau_matches_finite_differences():
+    # eigenvector derivatives (through Phi1, Phi2), not only eigenvalues, for the calibrations
+    b = _beam()
+    jac = eqx.filter_jit(jax.jacrev(_DTAU))(b)
+    for path in ("ei_shape", "mass_shape", "point_positions", "length"):
+        get = lambda t, path=path: getattr(t, path)
+        x0 = np.asarray(get(b)).reshape(-1)
+        cols = []
+        for i in range(x0.size):
+            h = 1e-4 * max(1.0, abs(x0[i]))
+            xp, xm = x0.copy(), x0.copy()
+            xp[i] += h
+            xm[i] -= h
+            fp = np.asarray(_DTAU(eqx.tree_at(get, b, jnp.asarray(xp.reshape(get(b).shape)))))
+            fm = np.asarray(_DTAU(eqx.tree_at(get, b, jnp.asarray(xm.reshape(get(b).shape)))))
+            cols.append((fp - fm) / (2 * h))
+        fd = np.stack(cols, axis=-1).reshape(np.shape(get(jac)))
+        ad = np.asarray(get(jac))
+        np.testing.assert_allclose(ad, fd, rtol=1e-5, atol=1e-6 * np.abs(ad).max(), err_msg=path)
+
+
 def test_gradient_finite_at_calibrated_beam_and_through_slopes():
     b = calibrated_beam()
 
