@@ -109,7 +109,7 @@ def test_construction_under_jit_is_not_checked(veh):
         v = Vehicle(beam=veh.beam, options=veh.options, **kw)
         return geometry(v).surfaces["forebody"]["centroid"][0]
 
-    assert float(f(55.0)) == pytest.approx(55.0 - 23.5)
+    assert float(f(55.0)) == pytest.approx(55.0 - 23.5)  # centroid of the forebody at 23.5 ft
 
 
 def test_grad_wrt_whole_vehicle(veh):
@@ -131,7 +131,7 @@ def test_grad_wrt_whole_vehicle(veh):
 
 def test_apply_overrides_and_json(tmp_path, veh):
     v2 = apply_overrides(veh, {"x_cg": 56.5, "zeta": [0.01, 0.02, 0.03]})
-    assert float(v2.x_cg) == 56.5 and float(veh.x_cg) == 55.0
+    assert float(v2.x_cg) == 56.5 and float(veh.x_cg) == 57.7
     np.testing.assert_allclose(v2.zeta, [0.01, 0.02, 0.03])
     with pytest.raises(ValueError, match="unknown"):
         apply_overrides(veh, {"nope": 1.0})

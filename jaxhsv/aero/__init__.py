@@ -1,1 +1,22 @@
-"""jaxhsv.aero."""
+"""jaxhsv.aero: inviscid panels, unsteady piston terms, viscous friction (SPEC section 6)."""
+
+from ._inviscid import (
+    SurfaceState as SurfaceState,
+    chavez_schmidt_integrals as chavez_schmidt_integrals,
+    chavez_schmidt_pressure as chavez_schmidt_pressure,
+    moment as moment,
+    panel_state as panel_state,
+    plume_state as plume_state,
+    rotate as rotate,
+)
+from ._piston import piston_increment as piston_increment, surface_velocity as surface_velocity
+from ._quadrature import (
+    gauss_legendre01 as gauss_legendre01,
+    plume_map as plume_map,
+    sqrt_map as sqrt_map,
+)
+from ._viscous import (
+    eckert_temperature as eckert_temperature,
+    skin_friction as skin_friction,
+    sutherland_mu as sutherland_mu,
+)

@@ -14,4 +14,5 @@ from ._vehicle import (
     make_vehicle as make_vehicle,
     to_body as to_body,
     validate as validate,
+    with_options as with_options,
 )

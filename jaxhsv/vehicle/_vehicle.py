@@ -383,10 +383,10 @@ def _defaults():
         L=100.0, L_f=47.0, L_n=20.0, L_a=33.0,  # [lit]
         tau_1U=3.0 * D, tau_1L=6.2 * D, h_i=3.5,  # [lit]
         m=300.0, Iyy=5.0e5,  # [parker]
-        x_cg=55.0, z_cg=1.0,  # [ours]
+        x_cg=57.7, z_cg=1.0,  # [ours]: x_cg balances M near the Table 7 trim (docs)
         x_hinge=85.0, z_hinge=9.0, c_e=15.0,  # [ours]
         eta_c=0.9, f_st=0.0291, H_f=51500.0,  # eta_c [ours]; f_st, H_f [lit]
-        A_d=1.0, A_n=1.0, h_thrust=1.75,  # A_d [lit]; A_n, h_thrust [ours]
+        A_d=1.0, A_n=1.5, h_thrust=1.75,  # A_d [lit]; A_n, h_thrust [ours]
         zeta=(0.02, 0.02, 0.02),  # [lit]
         S_ref=17.0, c_ref=17.0, z_T=8.36,  # [parker]
         T_wall=2000.0,  # [ours]
@@ -485,3 +485,17 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
             data = json.load(f)
         veh = apply_overrides(veh, data.get("parameters", {}))
     return veh
+
+
+def with_options(vehicle: Vehicle, **changes) -> Vehicle:
+    """A copy of ``vehicle`` with some static `Options` changed (e.g. ``viscous=False``).
+
+    Args:
+        vehicle: the `Vehicle`.
+        **changes: fields of `Options`.
+
+    Returns:
+        New `Vehicle` (static options are not pytree leaves, so ``eqx.tree_at`` cannot do this).
+    """
+    opts = dataclasses.replace(vehicle.options, **changes)
+    return dataclasses.replace(vehicle, options=opts)

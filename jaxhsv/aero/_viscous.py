@@ -1,0 +1,62 @@
+"""Viscous skin friction by Eckert's reference-temperature method (paper 2.2.3, SPEC 6.3).
+
+The paper's eq. 18 prints T* = T[1 + M^2 + 0.58(T_w/T - 1)] (a misprint: the M^2 coefficient is
+0.032) and eq. 19 uses the freestream dynamic pressure; we use Eckert's formula with the edge
+state and the reference-state dynamic pressure, as SPEC 6.3 prescribes.
+"""
+
+import jax.numpy as jnp
+
+from .. import units
+from .._safe import double_where
+
+
+def eckert_temperature(T_e, M_e, T_w):
+    """Eckert's reference temperature T* = T_e [1 + 0.032 M_e^2 + 0.58 (T_w/T_e - 1)] [degR].
+
+    Args:
+        T_e: edge temperature [degR] (> 0). M_e: edge Mach [-]. T_w: wall temperature [degR].
+
+    Source: Eckert (1955); SPEC section 6.3 (the paper's eq. 18 misprints 0.032 M^2 as M^2).
+    """
+    return T_e * (1.0 + 0.032 * M_e * M_e + 0.58 * (T_w / T_e - 1.0))
+
+
+def sutherland_mu(T):
+    """Sutherland viscosity [slug/(ft s)] at T [degR] (SPEC section 1 constants)."""
+    return (units.SUTHERLAND_MU_REF * (T / units.SUTHERLAND_T_REF) ** 1.5
+            * (units.SUTHERLAND_T_REF + units.SUTHERLAND_S) / (T + units.SUTHERLAND_S))
+
+
+RE_MIN = 10.0  # ours: floor on Re*_s so log10(Re) stays positive at the leading edge
+
+
+def skin_friction(p_e, T_e, M_e, V_e, s, T_w, friction="turbulent"):
+    """Local wall shear stress tau_w = C_f* (1/2) rho* V_e^2 [psf] by Eckert's method.
+
+    Args:
+        p_e, T_e, M_e, V_e: edge pressure [psf], temperature [degR], Mach, speed [ft/s].
+        s: running length from the surface's leading edge [ft] (> 0).
+        T_w: wall temperature [degR].
+        friction: ``"turbulent"`` -- Schultz-Grunow local C_f = 0.370 (log10 Re*)^-2.584, or
+            ``"laminar"`` -- Blasius local C_f = 0.664 / sqrt(Re*) (static).
+
+    Returns:
+        (tau_w [psf], Re*_s [-], C_f* [-]).
+
+    Source: SPEC section 6.3; rho* from the perfect-gas law at the edge pressure, mu* from
+    Sutherland, Re*_s = rho* V_e s / mu*. Re* is floored at RE_MIN (ours) so C_f stays finite.
+    """
+    T_star = eckert_temperature(T_e, M_e, T_w)
+    rho_star = p_e / (units.R_AIR * T_star)
+    mu_star = sutherland_mu(T_star)
+    Re = rho_star * V_e * s / mu_star
+    Re = jnp.maximum(Re, RE_MIN)
+    if friction == "turbulent":
+        Cf = 0.370 * jnp.log10(Re) ** (-2.584)
+    elif friction == "laminar":
+        Cf = 0.664 / jnp.sqrt(double_where(Re > 0, Re, 1.0))
+    else:
+        raise ValueError(f"friction={friction!r} is not one of 'turbulent', 'laminar'")
+    tau = Cf * 0.5 * rho_star * V_e * V_e
+    return tau, Re, Cf
