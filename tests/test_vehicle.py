@@ -61,7 +61,10 @@ def test_normals_outward_and_unit(veh):
     # nacelle down, aftbody down-aft.
     assert S["upper"]["normal"][1] < 0 and S["upper"]["normal"][0] > 0
     assert S["forebody"]["normal"][1] > 0 and S["forebody"]["normal"][0] > 0
-    assert S["nacelle"]["normal"][1] == pytest.approx(1.0)
+    # nacelle floor descends aft from the cowl lip (h_i) to the nozzle exit (A_d A_n h_i)
+    eps_n = math.atan((1.5 - 1.0) * 3.5 / 20.0)
+    np.testing.assert_allclose(S["nacelle"]["normal"], [math.sin(eps_n), math.cos(eps_n)],
+                               rtol=1e-12)
     assert S["aftbody"]["normal"][1] > 0 and S["aftbody"]["normal"][0] < 0
 
 
