@@ -1,0 +1,77 @@
+"""``jaxhsv linearize``: A, B at trim, poles, zeros and modes (SPEC section 10)."""
+
+import os
+
+import numpy as np
+
+from ._common import print_json
+from ._trimargs import add_condition_args, solve_trim, trim_dict
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "linearize",
+        help="linearise at trim: A, B, poles, transmission zeros, modes",
+        description="Linearise the equations of motion at the trim (jax.jacfwd), with poles, "
+        "SISO transmission zeros for inputs delta_e, phi and outputs V, h, gamma, alpha, and "
+        "the classified modes (SPEC §10).",
+    )
+    add_condition_args(p)
+    p.add_argument("--plot", metavar="PATH", help="write the pole-zero map (paper Figure 9)")
+    p.add_argument("--input", default="delta_e", help="input of the plotted zeros")
+    p.add_argument("--output", default="V", help="output of the plotted zeros")
+    p.set_defaults(func=run)
+
+
+def compute(model, r):
+    from ..analysis import classify_modes, linearize, poles, transmission_zeros
+
+    ss = linearize(model, r)
+    zeros = {}
+    for i in ss.inputs:
+        for o in ss.outputs:
+            z = transmission_zeros(ss, i, o)
+            zeros[f"{i}->{o}"] = [[float(v.real), float(v.imag)] for v in z]
+    p = poles(ss)
+    return ss, {
+        "states": list(ss.states),
+        "inputs": list(ss.inputs),
+        "outputs": list(ss.outputs),
+        "A": np.asarray(ss.A).tolist(),
+        "B": np.asarray(ss.B).tolist(),
+        "C": np.asarray(ss.C).tolist(),
+        "poles": [[float(v.real), float(v.imag)] for v in p],
+        "zeros": zeros,
+        "modes": [m.to_dict() for m in classify_modes(ss)],
+        "fd_max_rel_diff": float(ss.fd_max_rel_diff),
+        "trim": trim_dict(r),
+    }
+
+
+def run(args):
+    model, r = solve_trim(args)
+    if not bool(r.converged):
+        raise ValueError("cannot linearise: " + r.message())
+    ss, out = compute(model, r)
+    if args.plot:
+        from ..plotting.linear import plot_pole_zero
+
+        out["figure"] = os.fspath(plot_pole_zero(ss, args.input, args.output, args.plot))
+    if args.json:
+        print_json(out)
+        return 0
+    print(r.message())
+    print("poles [1/s]:")
+    for re, im in out["poles"]:
+        print(f"  {re:+.6g} {im:+.6g}j")
+    for m in out["modes"]:
+        ev = ", ".join(f"{a:+.4g}{b:+.4g}j" for a, b in m["eigenvalues"])
+        dom = ", ".join(s for s, _ in m["dominant_states"])
+        print(f"  {m['name']:>12}: {ev}  (omega {m['frequency_rad_s']:.4g} rad/s, "
+              f"zeta {m['damping']:.3g}; {dom})")
+    print(f"zeros {args.input}->{args.output}: "
+          + ", ".join(f"{a:+.5g}{b:+.5g}j" for a, b in out["zeros"][f"{args.input}->{args.output}"]))
+    print(f"AD vs central-difference Jacobian: max rel diff {out['fd_max_rel_diff']:.2e}")
+    if args.plot:
+        print(f"figure: {out['figure']}")
+    return 0

@@ -1,0 +1,26 @@
+"""``jaxhsv trim``: steady level-flight trim of a model (SPEC section 10)."""
+
+from ._common import print_json
+from ._trimargs import add_condition_args, solve_trim, trim_dict
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "trim",
+        help="trim for steady level flight (alpha, delta_e, phi, eta)",
+        description="Trim at (Mach or V, altitude): Q = 0, gamma = 0, eta_dot = 0 (SPEC §10).",
+    )
+    add_condition_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args):
+    _, r = solve_trim(args)
+    out = trim_dict(r)
+    if args.json:
+        print_json(out)
+    else:
+        print(out["message"])
+        if out["eta"]:
+            print("eta = " + ", ".join(f"{e:.6g}" for e in out["eta"]) + " ft*slug^0.5")
+    return 0 if out["converged"] else 1

@@ -1,0 +1,29 @@
+"""Atomic figure saving for the trim/linear/simulation plots."""
+
+import os
+import pathlib
+import tempfile
+
+
+def save_atomic(fig, path, dpi=130):
+    """Save ``fig`` to ``path`` via a temporary file in the same folder, then rename."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix or ".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
