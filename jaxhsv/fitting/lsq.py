@@ -253,7 +253,7 @@ def fit(
     forces=None,
     cross_check: bool = True,
     gram: bool = False,
-    adam_steps: int = 200,
+    adam_steps: int = 20,
     adam_lr: float = 0.05,
     max_iter: int = 2000,
     gtol: float = 1e-12,
