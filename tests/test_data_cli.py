@@ -91,3 +91,14 @@ def test_cli_bad_input(tmp_path, capsys):
     bad.write_bytes(b"PK\x03\x04 not really a zip")
     rc = main(["fit", "--database", str(bad), "--out", str(tmp_path / "c")])
     assert rc == 2 and "corrupted" in capsys.readouterr().err
+
+
+def test_fitted_com_env_override(tmp_path, monkeypatch):
+    from jaxhsv.models.com import CoefficientSet, fitted_coefficients
+
+    cs = CoefficientSet.from_dict({"C_L": {"alpha": 1.0, "1": 0.5}},
+                                  provenance={"model_constants": {"S": 3.0}})
+    p = cs.save(tmp_path / "mine.json")
+    monkeypatch.setenv("JAXHSV_FITTED_COEFFS", p)
+    assert fitted_coefficients().as_dict() == cs.as_dict()
+    assert float(fitted_com().S) == 3.0

@@ -605,10 +605,16 @@ def fitted_coefficients(path=None) -> CoefficientSet:
     """The set fitted by ``scripts/fit_com.py`` to the physics-based model of
     ``jaxhsv.vehicle.calibrated_vehicle()`` (shipped data; provenance inside).
 
+    Args:
+        path: a coefficient file (``jaxhsv fit --out``) to use instead of the shipped one; if
+            None, the environment variable ``JAXHSV_FITTED_COEFFS`` if set (so that e.g.
+            ``JAXHSV_FITTED_COEFFS=mine.json jaxhsv trim --model fitted-com`` uses your own
+            fit), else the shipped file.
+
     Raises:
         FileNotFoundError: the data file is missing (run ``python scripts/fit_com.py``).
     """
-    p = FITTED_COEFFICIENTS_PATH if path is None else path
+    p = path or os.environ.get("JAXHSV_FITTED_COEFFS") or FITTED_COEFFICIENTS_PATH
     if not os.path.exists(p):
         raise FileNotFoundError(f"{p} not found; regenerate it with `python scripts/fit_com.py`")
     return CoefficientSet.load(p)
