@@ -37,6 +37,8 @@ def test_modes_json_calibrated(tmp_path, capsys):
     fig = tmp_path / "modes_calibrated.png"
     assert out["figure"] == str(fig)
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert out["figure_distributions"] == str(tmp_path / "beam_calibrated.png")
+    assert (tmp_path / "beam_calibrated.png").exists()
 
 
 def test_modes_text_literature(tmp_path, capsys):
@@ -46,6 +48,13 @@ def test_modes_text_literature(tmp_path, capsys):
     assert "19.7437" in text and "54.4243" in text  # uniform beam: omega_2 = 2.7565 omega_1
     assert "figure:" in text and (tmp_path / "modes_literature.png").exists()
     assert not list(tmp_path.glob(".tmp-*"))  # atomic write leaves no temp file
+
+
+def test_modes_no_figure(tmp_path, capsys):
+    assert main(["modes", "--json", "--no-figure", "--out-dir", str(tmp_path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["figure"] is None and out["vehicle"] == "calibrated"  # default vehicle
+    assert not list(tmp_path.iterdir())
 
 
 def test_modes_bad_vehicle_is_usage_error(capsys):

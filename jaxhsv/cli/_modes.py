@@ -54,13 +54,18 @@ def compute(which):
 
 def run(args):
     md, out = compute(args.vehicle)
-    fig = None
+    fig = dist = None
     if not args.no_figure:
-        from ..plotting.modes import plot_mode_shapes
+        from ..plotting.modes import plot_beam_distributions, plot_mode_shapes
 
         path = os.path.join(args.out_dir, f"modes_{args.vehicle}.png")
         fig = os.fspath(plot_mode_shapes(md, path, title=f"Mode shapes, {args.vehicle} beam"))
+        path = os.path.join(args.out_dir, f"beam_{args.vehicle}.png")
+        dist = os.fspath(
+            plot_beam_distributions(_beam(args.vehicle), path, title=f"{args.vehicle} beam")
+        )
     out["figure"] = fig
+    out["figure_distributions"] = dist
     if args.json:
         print_json(out)
         return 0
@@ -82,4 +87,5 @@ def run(args):
     )
     if fig:
         print(f"figure: {fig}")
+        print(f"mass/stiffness figure: {dist}")
     return 0
