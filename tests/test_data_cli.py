@@ -96,8 +96,9 @@ def test_cli_bad_input(tmp_path, capsys):
 def test_fitted_com_env_override(tmp_path, monkeypatch):
     from jaxhsv.models.com import CoefficientSet, fitted_coefficients
 
-    cs = CoefficientSet.from_dict({"C_L": {"alpha": 1.0, "1": 0.5}},
-                                  provenance={"model_constants": {"S": 3.0}})
+    cs = CoefficientSet.from_dict(
+        {"C_L": {"alpha": 1.0, "1": 0.5}}, provenance={"model_constants": {"S": 3.0}}
+    )
     p = cs.save(tmp_path / "mine.json")
     monkeypatch.setenv("JAXHSV_FITTED_COEFFS", p)
     assert fitted_coefficients().as_dict() == cs.as_dict()
