@@ -65,7 +65,8 @@ def plot_vehicle(vehicle, path, delta_e=0.0):
     ax.set_xlabel(r"$\xi$ aft of nose [ft]")
     ax.set_ylabel(r"$\zeta$ down [ft]")
     ax.set_title(f"vehicle outline (tau_2 = {float(g.tau_2) * 180 / np.pi:.3f} deg by closure)")
-    ax.legend(fontsize=7, ncol=4, loc="upper right")
+    ax.margins(y=0.25)
+    ax.legend(fontsize=7, ncol=8, loc="upper center", bbox_to_anchor=(0.5, -0.3))
     try:
         return _save_atomic(fig, path)
     finally:
