@@ -258,7 +258,9 @@ def test_point_mass_at_node_leaves_frequency_unchanged_to_first_order():
     # first-order prediction off the node: -eps phi^2 / 2
     pred = 0.5 * eps * float(md.phi(35.0)[0]) ** 2
     assert d_off == pytest.approx(pred, rel=0.05)
-    assert d_node < 2e-3 * d_off  # only the second-order change remains at the node
+    # at the node the mode stays an exact eigenvector (the point mass sees no motion), so the
+    # change is not just second order but zero to roundoff
+    assert d_node < 1e-9 * max(1.0, d_off / 1e-3)
 
 
 # ----------------------------------------------------------------------------- gradients
