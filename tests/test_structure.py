@@ -170,7 +170,7 @@ def test_point_masses_convergence_and_fe_oracle():
     fe = _fe_frequencies(NONUNIFORM)
     err = np.abs(oms / fe - 1.0)
     assert np.all(err[-1] < err[0])
-    assert np.all(err[-1] < 2e-4)
+    assert np.all(err[-1] < 1e-5)  # measured 1.9e-7, 3.3e-6, 5.3e-6 at n_basis 24
     assert np.all(oms[-1] >= fe * (1 - 1e-7))
 
 
