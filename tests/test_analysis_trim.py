@@ -116,7 +116,7 @@ def test_float32(model, res):
     np.testing.assert_allclose(r.unknowns, res.unknowns, rtol=2e-4)
 
 
-def test_envelope_matches_pointwise_and_flags_infeasible(model, res):
+def test_envelope_matches_pointwise_and_flags_infeasible(model, res, tmp_path):
     machs = np.array([float(res.mach), 7.0])
     alts = np.array([H0, 30000.0])
     env = trim_envelope(model, machs, alts)
@@ -129,3 +129,7 @@ def test_envelope_matches_pointwise_and_flags_infeasible(model, res):
     np.testing.assert_allclose(env.unknowns[1, 0], single.unknowns, rtol=1e-9)
     with pytest.raises(ValueError, match="machs"):
         trim_envelope(model, [0.5, 8.0], [H0])
+    from jaxhsv.plotting.trim import plot_trim_map
+
+    out = plot_trim_map(env, machs, alts, tmp_path / "map.png")
+    assert out.stat().st_size > 1000

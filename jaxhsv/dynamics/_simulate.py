@@ -143,7 +143,8 @@ def simulate(
             (default: every step).
         solver: a diffrax solver (default ``diffrax.Tsit5()``; ``diffrax.Heun()`` or
             ``diffrax.Euler()`` are cheaper, less accurate).
-        adjoint: diffrax adjoint (default ``RecursiveCheckpointAdjoint()``, reverse mode; use
+        adjoint: diffrax adjoint (default ``RecursiveCheckpointAdjoint`` with a checkpoint at
+            every fixed step, so reverse mode recomputes nothing; use
             ``diffrax.ForwardMode()`` under ``jax.jacfwd``).
         adaptive: use a PID step-size controller with ``rtol``/``atol`` instead of fixed steps
             (vmapped members then share the step sequence of the worst one).
@@ -178,7 +179,9 @@ def simulate(
     if solver is None:
         solver = diffrax.Tsit5()
     if adjoint is None:
-        adjoint = diffrax.RecursiveCheckpointAdjoint()
+        # Fixed steps: checkpoint every step (memory n_steps x state, tiny here) so reverse
+        # mode does no recomputation; adaptive: diffrax's default treeverse schedule.
+        adjoint = diffrax.RecursiveCheckpointAdjoint(checkpoints=None if adaptive else n_steps)
     if max_steps is None:
         max_steps = n_steps if not adaptive else 16 * n_steps
     x0 = jnp.asarray(x0)
