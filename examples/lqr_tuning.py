@@ -1,0 +1,121 @@
+"""LQR on the linearisation, then its gains tuned by gradient descent through batched nonlinear
+rollouts (optax). Runs in well under a minute on Parker's rigid COM:
+
+    python examples/lqr_tuning.py                    # Parker's COM
+    python examples/lqr_tuning.py --model fpm        # physics-based model (slow to compile)
+
+1. Trim at 85,000 ft, 7,702 ft/s; linearise (jax.jacfwd).
+2. LQR: solve the continuous algebraic Riccati equation (scipy) for weights Q, R; K = R^-1 B' P.
+3. Nonlinear closed loop u = u_trim - K (x - x_trim) from a batch of perturbed initial states;
+   cost = batch mean of the finite-horizon quadratic cost int (dx' Q dx + du' R du) dt
+   (trapezoid on the saved grid).
+4. Tune K by Adam on that cost, K = K_lqr * (1 + theta) elementwise (theta = 0 initially, so
+   the step sizes are relative), gradients by reverse mode through diffrax.
+"""
+
+import argparse
+import os
+import sys
+
+
+os.environ.setdefault("JAX_ENABLE_X64", "1")
+
+import jax  # noqa: E402
+
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+import optax  # noqa: E402
+import scipy.linalg  # noqa: E402
+
+from jaxhsv.analysis import linearize, trim  # noqa: E402
+from jaxhsv.dynamics import simulate  # noqa: E402
+from jaxhsv.models.registry import get_model  # noqa: E402
+
+
+def lqr_weights(n_x):
+    """Bryson-style weights: 1/(max acceptable deviation)^2 (ours)."""
+    dev = [10.0, 0.5 * np.pi / 180, 1.0 * np.pi / 180, 0.5 * np.pi / 180, 50.0]
+    dev += [0.05, 0.5] * ((n_x - 5) // 2)
+    Q = np.diag(1.0 / np.square(dev[:n_x]))
+    R = np.diag(1.0 / np.square([2.0 * np.pi / 180, 0.05]))
+    return Q, R
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--model", default="parker-com", choices=["parker-com", "fpm", "fitted-com"])
+    p.add_argument("--batch", type=int, default=32, help="initial conditions per step")
+    p.add_argument("--duration", type=float, default=10.0, help="rollout length [s]")
+    p.add_argument("--dt", type=float, default=0.02, help="step [s]")
+    p.add_argument("--steps", type=int, default=30, help="Adam steps")
+    p.add_argument("--lr", type=float, default=0.05, help="Adam learning rate")
+    args = p.parse_args(argv)
+
+    model = get_model(args.model)
+    tr = trim(model, velocity=7702.0808, altitude=85000.0, throw=True)
+    ss = linearize(model, tr)
+    A, B = np.asarray(ss.A), np.asarray(ss.B)
+    Q, R = lqr_weights(A.shape[0])
+    P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+    K_lqr = np.linalg.solve(R, B.T @ P)
+    cl = np.linalg.eigvals(A - B @ K_lqr)
+    print(f"trim: {tr.message()}")
+    print("open-loop poles:", np.round(np.linalg.eigvals(A), 4))
+    print("LQR closed-loop poles:", np.round(cl, 4))
+
+    rng = np.random.default_rng(0)
+    n_x = A.shape[0]
+    scale = np.zeros(n_x)
+    scale[:5] = [10.0, 0.3 * np.pi / 180, 0.0, 0.0, 50.0]
+    dx0 = jnp.asarray(rng.normal(size=(args.batch, n_x)) * scale)
+    Qj, Rj, Kj = jnp.asarray(Q), jnp.asarray(R), jnp.asarray(K_lqr)
+    n_save = int(round(args.duration / args.dt)) + 1
+
+    def rollout_cost(theta, dx):
+        K = Kj * (1.0 + theta)
+        fb = lambda t, x: -K @ (x - tr.x)
+        sol = simulate(model, tr.x + dx, args.duration, inputs=tr.u, feedback=fb, dt=args.dt,
+                       n_save=n_save)
+        e = sol.xs - tr.x
+        du = sol.us - tr.u
+        run = jnp.einsum("ti,ij,tj->t", e, Qj, e) + jnp.einsum("ti,ij,tj->t", du, Rj, du)
+        c = jnp.trapezoid(run, sol.ts)
+        return jnp.where(sol.result == 0, c, jnp.inf), sol.result
+
+    def batch_cost(theta):
+        c, codes = jax.vmap(lambda d: rollout_cost(theta, d))(dx0)
+        return jnp.mean(c), codes
+
+    vg = jax.jit(jax.value_and_grad(batch_cost, has_aux=True))
+    theta = jnp.zeros_like(Kj)
+    opt = optax.adam(args.lr)
+    state = opt.init(theta)
+    (c0, codes), _ = vg(theta)
+    print(f"cost with the LQR gains:   {float(c0):.6g}  (rollouts valid: "
+          f"{int(np.sum(np.asarray(codes) == 0))}/{args.batch})")
+    best = (float(c0), theta)
+    for k in range(args.steps):
+        (c, codes), g = vg(theta)
+        if float(c) < best[0]:
+            best = (float(c), theta)
+        upd, state = opt.update(g, state)
+        theta = optax.apply_updates(theta, upd)
+        if k % max(1, args.steps // 5) == 0:
+            print(f"  step {k:3d}: cost {float(c):.6g}")
+    (c1, codes), _ = vg(theta)
+    if float(c1) < best[0]:
+        best = (float(c1), theta)
+    K_tuned = np.asarray(Kj * (1.0 + best[1]))
+    print(f"cost with the tuned gains: {best[0]:.6g}  ({100 * (1 - best[0] / float(c0)):.2f} % "
+          "lower)")
+    print("relative gain changes (K_tuned/K_lqr - 1), largest:",
+          f"{float(np.max(np.abs(np.asarray(best[1])))):.3g}")
+    return {"cost_lqr": float(c0), "cost_tuned": best[0], "K_lqr": K_lqr, "K_tuned": K_tuned}
+
+
+if __name__ == "__main__":
+    main()
+    sys.exit(0)
