@@ -137,21 +137,20 @@ def test_gradients_finite_and_match_fd():
         [rng.uniform(H_MIN_FT + 10.0, H_MAX_FT - 10.0, 64), geometric_ft(LAYER_H_KM[1:-1])]
     )
 
+    @jax.jit
     def fields(hh):
         s = us76(hh)
         return jnp.stack([s.T, s.p, s.rho, s.a, s.mu])
 
-    jac = jax.vmap(jax.jacfwd(fields))(jnp.asarray(h))  # (n, 5)
+    jac = jax.jit(jax.vmap(jax.jacfwd(fields)))(jnp.asarray(h))  # (n, 5)
     assert np.all(np.isfinite(np.asarray(jac)))
     # central differences away from the kinks (interior points only)
     d = 1e-2  # ft; smallest relative curvature scale is the ~20,000 ft scale height
     hi = h[:64]
-    fd = (
-        np.asarray(jax.vmap(fields)(jnp.asarray(hi + d)))
-        - np.asarray(jax.vmap(fields)(jnp.asarray(hi - d)))
-    ) / (2 * d)
+    vf = jax.jit(jax.vmap(fields))
+    fd = (np.asarray(vf(jnp.asarray(hi + d))) - np.asarray(vf(jnp.asarray(hi - d)))) / (2 * d)
     # atol: FD round-off eps*|f|/d, relevant only where the exact derivative is 0 (isothermal T)
-    atol = 1e-10 * np.abs(np.asarray(jax.vmap(fields)(jnp.asarray(hi))))
+    atol = 1e-10 * np.abs(np.asarray(vf(jnp.asarray(hi))))
     assert np.all(np.abs(np.asarray(jac[:64]) - fd) <= 1e-6 * np.abs(fd) + atol)
     # analytic check: dp/dh = -rho g (hydrostatic, with g = g0 (r0/(r0+z))^2)
     s = us76(hi)

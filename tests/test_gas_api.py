@@ -1,10 +1,8 @@
 """Smoke tests of the whole jaxhsv.gas public API: names, fields, a reference value each,
-jit/vmap, dtype. Detailed tests are in tests/test_gas_*.py."""
+float32. Detailed tests (jit/vmap, gradients, oracles) are in tests/test_gas_*.py."""
 
-import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from jaxhsv import Regime, gas
 
@@ -53,8 +51,9 @@ def test_turn_three_branches_and_flags():
     assert np.all(np.isnan(np.asarray(r.p_ratio[3:])))
 
 
-@pytest.mark.parametrize("dtype", [jnp.float32, jnp.float64])
-def test_dtype_preserved_everywhere(dtype):
+def test_float32_preserved_everywhere():
+    # float64 in -> float64 out is exercised by every other test (x64 is on in tests)
+    dtype = jnp.float32
     M = jnp.asarray([2.0, 3.0], dtype)
     th = jnp.asarray([0.1, 0.2], dtype)
     outs = [
@@ -74,14 +73,3 @@ def test_dtype_preserved_everywhere(dtype):
     ]
     for o in outs:
         assert o.dtype == dtype
-
-
-def test_jit_vmap_match_eager():
-    M = jnp.linspace(1.5, 8.0, 7)
-    d = jnp.linspace(-0.3, 0.3, 7)
-    eager = gas.turn(M, d)
-    jitted = jax.jit(gas.turn)(M, d)
-    vm = jax.vmap(gas.turn)(M, d)
-    for f in ("M2", "p_ratio", "T_ratio", "rho_ratio", "p0_ratio", "beta"):
-        np.testing.assert_allclose(getattr(jitted, f), getattr(eager, f), rtol=1e-13)
-        np.testing.assert_allclose(getattr(vm, f), getattr(eager, f), rtol=1e-13)

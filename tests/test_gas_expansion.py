@@ -114,8 +114,9 @@ def test_prandtl_meyer_gradients():
     check_grads(
         lambda m, g: gas.prandtl_meyer(m, gamma=g),
         (M[2:], jnp.array([1.4, 1.2, 1.1])),
-        order=2,
+        order=1,
         modes=("fwd", "rev"),
+        eps=1e-6,
     )
     # the inverse: dM/dnu = 1/(dnu/dM); finite everywhere in (0, nu_max), incl. large M
     nu = jnp.array([0.01, 0.5, 1.5, 0.999 * NU_MAX_14])
@@ -202,3 +203,21 @@ def test_float32():
     )
     A = gas.isentropic(M[1:]).A_Astar
     np.testing.assert_allclose(gas.mach_from_area_ratio(A), M[1:], rtol=2e-5)
+
+
+@pytest.mark.slow
+def test_prandtl_meyer_second_order_grads():
+    check_grads(
+        lambda m, g: gas.prandtl_meyer(m, gamma=g),
+        (jnp.array([1.3, 2.0, 8.0]), jnp.array([1.4, 1.2, 1.1])),
+        order=2,
+        modes=("fwd", "rev"),
+        eps=1e-6,
+    )
+    check_grads(
+        lambda n: gas.inverse_prandtl_meyer(n),
+        (jnp.array([0.1, 0.5, 1.5]),),
+        order=2,
+        modes=("fwd", "rev"),
+        eps=1e-6,
+    )

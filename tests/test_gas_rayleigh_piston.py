@@ -87,7 +87,7 @@ def test_rayleigh_gradients():
     check_grads(
         lambda m, g: gas.rayleigh(m, gamma=g).p0_p0star,
         (M, jnp.array([1.4, 1.2, 1.3, 1.1])),
-        order=2,
+        order=1,
         modes=("fwd", "rev"),
         eps=1e-6,
     )
@@ -146,3 +146,15 @@ def test_piston_vacuum_limit_and_dtype():
     )
     with pytest.raises(ValueError, match="gamma"):
         gas.piston_full(1.0, 1.0, 0.0, gamma=1.0)
+
+
+@pytest.mark.slow
+def test_rayleigh_second_order_grads():
+    M = jnp.array([0.3, 0.8, 1.5, 4.0])
+    check_grads(
+        lambda m, g: gas.rayleigh(m, gamma=g).p0_p0star,
+        (M, jnp.array([1.4, 1.2, 1.3, 1.1])),
+        order=2,
+        modes=("fwd", "rev"),
+        eps=1e-6,
+    )

@@ -67,37 +67,58 @@ def test_continuous_and_second_order_through_zero():
                 assert np.all(err2 <= 0.5 * d), err2
 
 
+@jax.jit
+def turn_jacobian(M, d, g):
+    """d(M2, p, T, rho)/d(M1, delta) per point, nan-masked values -> 0 (one compile)."""
+
+    def outs(m, dd, gg):
+        r = gas.turn(m, dd, gamma=gg)
+        return jnp.nan_to_num(jnp.stack([r.M2, r.p_ratio, r.T_ratio, r.rho_ratio]))
+
+    return jax.vmap(jax.jacfwd(outs, argnums=(0, 1)))(M, d, g)
+
+
 def test_one_sided_derivatives_at_zero_equal_linear_theory():
     M = jnp.array([1.2, 1.5, 2.0, 5.0, 20.0])
     for g in (1.1, 1.4):
-        f = jax.vmap(jax.grad(lambda m, d, g=g: gas.turn(m, d, gamma=g).p_ratio, argnums=1))
-        for d0 in (0.0, 1e-10, -1e-10):
-            np.testing.assert_allclose(f(M, jnp.full_like(M, d0)), c1(np.asarray(M), g), rtol=1e-8)
-        # dp/dM at delta = 0 is 0 (both branches give the freestream), finite
-        fm = jax.vmap(jax.grad(lambda m, d, g=g: gas.turn(m, d, gamma=g).p_ratio, argnums=0))
-        np.testing.assert_allclose(fm(M, 0.0 * M), 0.0, atol=1e-12)
-    # T, rho, M2 derivatives at 0 are finite and equal from both sides too
-    for name in ("M2", "T_ratio", "rho_ratio"):
-        f = jax.vmap(jax.grad(lambda m, d, name=name: getattr(gas.turn(m, d), name), argnums=1))
-        at0 = np.asarray(f(M, 0.0 * M))
-        assert np.all(np.isfinite(at0))
-        np.testing.assert_allclose(np.asarray(f(M, 0.0 * M + 1e-9)), at0, rtol=1e-6)
-        np.testing.assert_allclose(np.asarray(f(M, 0.0 * M - 1e-9)), at0, rtol=1e-6)
+        gg = jnp.full_like(M, g)
+        J = {d0: turn_jacobian(M, jnp.full_like(M, d0), gg) for d0 in (0.0, 1e-10, -1e-10)}
+        for dM, dd in J.values():
+            # dp/ddelta = gamma M^2/sqrt(M^2-1) at 0 and from both sides
+            np.testing.assert_allclose(dd[:, 1], c1(np.asarray(M), g), rtol=1e-8)
+            assert np.all(np.isfinite(np.asarray(dM))) and np.all(np.isfinite(np.asarray(dd)))
+            # T, rho, M2 slopes: the same from both sides
+            np.testing.assert_allclose(dd, J[0.0][1], rtol=1e-6)
+        # dp/dM at delta = 0 is 0 (both branches give the freestream)
+        np.testing.assert_allclose(J[0.0][0][:, 1], 0.0, atol=1e-12)
 
 
 def test_check_grads_both_branches():
     M = jnp.array([2.0, 4.0, 6.0, 1.5])
     d = jnp.array([0.2, -0.3, 0.05, -0.1])
+    g = jnp.array([1.4, 1.2, 1.3, 1.1])
     check_grads(
-        lambda m, dd: gas.turn(m, dd).p_ratio, (M, d), order=1, modes=("fwd", "rev"), eps=1e-6
-    )
-    check_grads(
-        lambda m, dd, g: gas.turn(m, dd, gamma=g).M2,
-        (M, d, jnp.array([1.4, 1.2, 1.3, 1.1])),
+        lambda m, dd, g: gas.turn(m, dd, gamma=g).p_ratio,
+        (M, d, g),
         order=1,
-        modes=("fwd", "rev"),
+        modes=("rev",),
         eps=1e-6,
     )
+
+
+@pytest.mark.slow
+def test_check_grads_both_branches_all_fields():
+    M = jnp.array([2.0, 4.0, 6.0, 1.5])
+    d = jnp.array([0.2, -0.3, 0.05, -0.1])
+    g = jnp.array([1.4, 1.2, 1.3, 1.1])
+    for f in ("M2", "T_ratio", "rho_ratio"):
+        check_grads(
+            lambda m, dd, g, f=f: getattr(gas.turn(m, dd, gamma=g), f),
+            (M, d, g),
+            order=2,
+            modes=("fwd", "rev"),
+            eps=1e-6,
+        )
 
 
 def test_flags_nan_and_never_raise():
@@ -118,10 +139,8 @@ def test_flags_nan_and_never_raise():
         assert np.all(np.isnan(np.asarray(getattr(r, f))))
     # gradients at invalid points (NaN masked by the caller) are finite, so a batch with a few
     # bad points does not poison the gradient of the rest
-    g = jax.vmap(jax.grad(lambda m, dd: jnp.nan_to_num(gas.turn(m, dd).p_ratio), argnums=(0, 1)))(
-        M, d
-    )
-    assert np.all(np.isfinite(np.asarray(g)))
+    g = turn_jacobian(M, d, jnp.full_like(M, 1.4))
+    assert np.all(np.isfinite(np.asarray(g[0]))) and np.all(np.isfinite(np.asarray(g[1])))
     with pytest.raises(ValueError, match="gamma"):
         gas.turn(3.0, 0.1, gamma=0.5)
 

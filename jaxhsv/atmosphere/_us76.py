@@ -67,9 +67,10 @@ def _base_pressures():
 
 
 _P_BASE = _base_pressures()
-# Per-layer exponent g0 M0/(R* L); isothermal layers get a harmless placeholder (not used there).
-_EXPONENT = np.where(_LAPSE != 0.0, _GMR / np.where(_LAPSE != 0.0, _LAPSE, 1.0), 0.0)
-_LAPSE_SAFE = np.where(_LAPSE != 0.0, _LAPSE, 1.0)
+# Python floats (not NumPy scalars), so jnp.where keeps the input dtype (float32 stays float32)
+_H_BASE, _T_BASE, _LAPSE, _P_BASE = (
+    tuple(float(v) for v in a) for a in (_H_BASE, _T_BASE, _LAPSE, _P_BASE)
+)
 
 # Valid range of the geometric altitude input [ft] (SPEC section 2; -5 km ... 86 km rounded inward).
 H_MIN_FT = -16404.0
@@ -141,9 +142,11 @@ def _sutherland(T_R):
     T = _as_float(T_R)
     ok = T > 0
     Ts = double_where(ok, T, units.SUTHERLAND_T_REF)
+    tr = Ts / units.SUTHERLAND_T_REF
     mu = (
         units.SUTHERLAND_MU_REF
-        * (Ts / units.SUTHERLAND_T_REF) ** 1.5
+        * tr
+        * jnp.sqrt(tr)
         * (units.SUTHERLAND_T_REF + units.SUTHERLAND_S)
         / (Ts + units.SUTHERLAND_S)
     )
@@ -178,29 +181,53 @@ def us76_regime(h_ft):
     ).astype(jnp.int32)
 
 
+def _select_layer(H, dt):
+    """Base altitude, temperature, lapse and pressure of the layer holding H [km'].
+
+    A chain of six selects over the constant table (the layer is the last base <= H; below
+    0 km' the first layer extends down to -5 km, US76). For a 7-entry table this is cheaper than
+    a binary search plus gathers and fuses into one elementwise kernel.
+    """
+    Hb = jnp.full_like(H, _H_BASE[0])
+    Tb = jnp.full_like(H, _T_BASE[0])
+    L = jnp.full_like(H, _LAPSE[0])
+    pb = jnp.full_like(H, _P_BASE[0])
+    for k in range(1, len(_H_BASE)):  # static, 6 steps
+        above = H >= _H_BASE[k]
+        Hb = jnp.where(above, _H_BASE[k], Hb)
+        Tb = jnp.where(above, _T_BASE[k], Tb)
+        L = jnp.where(above, _LAPSE[k], L)
+        pb = jnp.where(above, _P_BASE[k], pb)
+    return Hb, Tb, L, pb
+
+
 def _us76_si(H):
-    """T [K] and p [Pa] at geopotential altitude H [km'] (any float dtype, no range check)."""
-    dt = H.dtype
-    hb = jnp.asarray(_H_BASE, dt)
-    # Layer index: the last base <= H; below 0 km' the first layer extends down (US76 to -5 km).
-    i = jnp.clip(jnp.searchsorted(hb, H, side="right") - 1, 0, len(_H_BASE) - 1)
-    Hb = jnp.take(hb, i)
-    Tb = jnp.take(jnp.asarray(_T_BASE, dt), i)
-    L = jnp.take(jnp.asarray(_LAPSE, dt), i)
-    pb = jnp.take(jnp.asarray(_P_BASE, dt), i)
+    """Molecular-scale T_M [K] and p [Pa] at geopotential altitude H [km'] (no range check).
+
+    Hydrostatic equation integrated exactly in the layer (US76 eqs. 33a/33b):
+    p = p_b exp(-(g0 M0/R*) q), q = ln(T_M/T_b)/L for L != 0 and (H - H_b)/T_b for L = 0.
+    """
+    Hb, Tb, L, pb = _select_layer(H, H.dtype)
     dH = H - Hb
     T = Tb + L * dH
-    gradient_layer = jnp.take(jnp.asarray(_LAPSE != 0.0), i)
-    # Both branches evaluated on safe inputs (double where): the power law with a placeholder
-    # lapse in isothermal layers keeps its base positive, so neither branch leaks NaN/inf.
-    Ls = jnp.take(jnp.asarray(_LAPSE_SAFE, dt), i)
-    expo = jnp.take(jnp.asarray(_EXPONENT, dt), i)
-    Tg = double_where(gradient_layer, T, Tb + Ls * dH)
-    Tg = jnp.where(Tg > 0, Tg, Tb)
-    p_grad = pb * (Tb / Tg) ** expo
-    p_iso = pb * jnp.exp(-_GMR * dH / Tb)
-    p = jnp.where(gradient_layer, p_grad, p_iso)
+    x = dH / Tb
+    iso = L == 0
+    # log1p(L x)/L -> x as L -> 0; the isothermal branch is selected exactly where L == 0 and
+    # the other branch sees a safe L there (double where), so no NaN/inf reaches gradients.
+    Ls = double_where(~iso, L, 1.0)
+    q = jnp.where(iso, x, jnp.log1p(Ls * x) / Ls)
+    p = pb * jnp.exp(-_GMR * q)
     return T, p
+
+
+def _mass_ratio(z_km):
+    """M/M0 by linear interpolation in US76 Table 8 (1 below 80 km, 0.5 km steps to 86 km)."""
+    t = jnp.clip((z_km - float(_MRATIO_Z_KM[0])) / 0.5, 0.0, len(_MRATIO) - 1.0)
+    k = jnp.clip(jnp.floor(t), 0, len(_MRATIO) - 2).astype(jnp.int32)
+    tab = jnp.asarray(_MRATIO, z_km.dtype)
+    r0 = jnp.take(tab, k)
+    r1 = jnp.take(tab, k + 1)
+    return r0 + (r1 - r0) * (t - k.astype(z_km.dtype))
 
 
 @jax.jit
@@ -215,8 +242,7 @@ def _us76_unchecked(h_ft):
     a_SI = jnp.sqrt(GAMMA_AIR * R_SPECIFIC_SI * T_K)
     # kinetic temperature above 80 km (US76 eq. 22); p, rho, a use T_M (see _MRATIO)
     z_km = hs * _KM_PER_FT
-    dt = T_K.dtype
-    ratio = jnp.interp(z_km, jnp.asarray(_MRATIO_Z_KM, dt), jnp.asarray(_MRATIO, dt))
+    ratio = _mass_ratio(z_km)
     T_R = T_K * ratio * units.KELVIN_TO_RANKINE
     mu = _sutherland(T_R)
 
