@@ -1,0 +1,32 @@
+"""`jaxhsv reproduce`: the paper's results recomputed, in one report."""
+
+import os
+import sys
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's results on the default vehicle and write a report",
+        description="Recompute every result of the paper (eq. 27, Figures 3-9, Tables 2-7, the "
+        "section 4 stability findings, Parker's COM check) and write DIR/report.md, "
+        "DIR/report.html, DIR/figures/*.png and DIR/results.json.",
+    )
+    p.add_argument("--out", default="out", help="output folder (default: out)")
+    p.add_argument("--quick", action="store_true", help="small database; under a minute")
+    p.add_argument("--vehicle", choices=["calibrated", "literature"], default="calibrated")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from jaxhsv.report.reproduce import reproduce
+
+    res = reproduce(args.out, quick=args.quick, vehicle=args.vehicle, progress=not args.quiet)
+    report = os.path.join(os.path.abspath(args.out), "report.md")
+    failed = [k for k, v in res["sections"].items() if v["status"] != "ok"]
+    for k in failed:
+        print(f"section {k} failed: {res['sections'][k]['error']}", file=sys.stderr)
+    print(f"report: {report}")
+    print(f"        {os.path.join(os.path.abspath(args.out), 'report.html')}")
+    return 1 if failed else 0
