@@ -15,6 +15,8 @@ p_inf (ours, docs/model.md).
 
 from __future__ import annotations
 
+import functools
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -56,6 +58,62 @@ TABLE1 = {
 
 ENGINE_KEYS = ("mdot", "capture_height", "thrust", "p_e", "T_e", "M_e", "V_e", "rho_e", "A_e",
                "delta_T0", "T0_ratio_to_choking", "phi_choke")
+
+
+N_CHEB = 48  # Chebyshev terms of the mode-shape tables (ours; max error ~1e-13 of max|phi|)
+
+
+@functools.cache
+def _cheb_fit_matrix(K):
+    """Static (K, K) matrix A with c = A @ f(x_j) at the Chebyshev points x_j (NumPy)."""
+    j = np.arange(K)
+    x = np.cos(np.pi * (j + 0.5) / K)
+    T = np.cos(np.outer(np.arange(K), np.arccos(x)))  # T_k(x_j)
+    A = (2.0 / K) * T
+    A[0] *= 0.5
+    return x, A
+
+
+class ModeTable(eqx.Module):
+    """Chebyshev tables of the mode shapes and slopes over 0..L (ours: the beam's analytic
+    basis costs ~100 transcendentals per node and dominated the run time; a degree-47
+    Chebyshev series evaluated by recurrence is exact to ~1e-13 relative and differentiable in
+    the beam parameters through the fit).
+
+    Attributes:
+        c_phi, c_dphi: (N_CHEB, 3) coefficients. length: L [ft].
+    """
+
+    c_phi: jax.Array
+    c_dphi: jax.Array
+    length: jax.Array
+
+    @staticmethod
+    def from_modes(modes):
+        x, A = _cheb_fit_matrix(N_CHEB)
+        L = modes.length
+        dt = modes.coeffs.dtype
+        xi = 0.5 * (jnp.asarray(x, dt) + 1.0) * L
+        A = jnp.asarray(A, dt)
+        return ModeTable(c_phi=A @ modes.phi(xi), c_dphi=A @ modes.dphi(xi), length=L)
+
+    def _T(self, xi):
+        u = 2.0 * xi / self.length - 1.0
+        T = [jnp.ones_like(u), u]
+        for _ in range(2, N_CHEB):
+            T.append(2.0 * u * T[-1] - T[-2])
+        return jnp.stack(T, axis=-1)
+
+    def phi_dphi(self, xi):
+        """(phi, dphi) at xi (n,) -> two (n, 3) arrays."""
+        T = self._T(xi)
+        return T @ self.c_phi, T @ self.c_dphi
+
+    def phi(self, xi):
+        return self.phi_dphi(jnp.atleast_1d(xi))[0]
+
+    def dphi(self, xi):
+        return self.phi_dphi(jnp.atleast_1d(xi))[1]
 
 
 def _cast(tree, dtype):
@@ -103,7 +161,8 @@ def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
     return jnp.where(out, jnp.int32(Regime.OUT_OF_TABLE1_RANGE), jnp.int32(0))
 
 
-def _forces_core(vehicle: Vehicle, modes, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
+def _forces_core(vehicle: Vehicle, modes, table, V, h, alpha, Q, eta, eta_dot, delta_e,
+                 phi) -> Forces:
     from ..atmosphere import us76, us76_regime
     from ..propulsion import scramjet_engine
 
@@ -113,6 +172,7 @@ def _forces_core(vehicle: Vehicle, modes, V, h, alpha, Q, eta, eta_dot, delta_e,
     eta_dot = jnp.asarray(eta_dot, dtype)
     veh = _cast(vehicle, dtype)
     modes = _cast(modes, dtype)
+    table = _cast(table, dtype)
     opts = veh.options
     gam = units.GAMMA
     n = int(opts.n_nodes)
@@ -205,24 +265,25 @@ def _forces_core(vehicle: Vehicle, modes, V, h, alpha, Q, eta, eta_dot, delta_e,
     # --- mode shapes at every node (one evaluation) -------------------------------------------
     hinge_geo = jnp.stack([veh.x_hinge, veh.z_hinge])
     order = ("upper", "forebody", "nacelle", "aftbody")
-    xi_all = jnp.concatenate([nodes[k]["xi"] for k in order] + [fr_aft["xi"], hinge_geo[:1]])
-    xi_all = jnp.clip(xi_all, 0.0, veh.L)
-    phi_all = modes.phi(xi_all)  # (N, 3)
-    dphi_all = modes.dphi(xi_all)
-    w_dot_all = phi_all @ eta_dot
-    slope_rate_all = dphi_all @ eta_dot
+    # Fixed nodes (geometry only) and the plume-graded aftbody nodes (depend on p_e) are
+    # evaluated separately: under vmap over flight conditions the fixed-node tables then stay
+    # unbatched and are computed once per call, not once per point.
+    fixed = ("upper", "forebody", "nacelle")
+    xi_fix = jnp.concatenate([nodes[k]["xi"] for k in fixed] + [fr_aft["xi"], hinge_geo[:1]])
+    xi_fix = jnp.clip(xi_fix, 0.0, veh.L)
+    phi_f, dphi_f = table.phi_dphi(xi_fix)  # (N, 3) each
+    phi_p, dphi_p = table.phi_dphi(jnp.clip(nodes["aftbody"]["xi"], 0.0, veh.L))
 
-    def split(a):
-        out, i = {}, 0
-        for k in order:
-            out[k] = a[i:i + n]
-            i += n
-        out["aftbody_fr"] = a[i:i + n]
-        out["hinge"] = a[i + n]
+    def split(a_fix, a_plume):
+        out = {k: a_fix[i * n:(i + 1) * n] for i, k in enumerate(fixed)}
+        out["aftbody"] = a_plume
+        out["aftbody_fr"] = a_fix[3 * n:4 * n]
+        out["hinge"] = a_fix[4 * n]
         return out
 
-    PHI, DPHI = split(phi_all), split(dphi_all)
-    WD, SR = split(w_dot_all), split(slope_rate_all)
+    PHI, DPHI = split(phi_f, phi_p), split(dphi_f, dphi_p)
+    WD = {k: v @ eta_dot for k, v in PHI.items()}
+    SR = {k: v @ eta_dot for k, v in DPHI.items()}
 
     # --- loads per surface --------------------------------------------------------------------
     Fx = {"rigid": [], "unsteady": [], "viscous": []}
@@ -423,8 +484,9 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
 
 @eqx.filter_jit
 def _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
-    return _forces_core(vehicle, _vehicle_modes(vehicle), V, h, alpha, Q, eta, eta_dot, delta_e,
-                        phi)
+    md = _vehicle_modes(vehicle)
+    return _forces_core(vehicle, md, ModeTable.from_modes(md), V, h, alpha, Q, eta, eta_dot,
+                        delta_e, phi)
 
 
 class PhysicsModel(AbstractModel):
@@ -436,10 +498,12 @@ class PhysicsModel(AbstractModel):
     Attributes:
         vehicle: the `Vehicle`.
         modes: `jaxhsv.structure.Modes` of its beam.
+        table: `ModeTable` (Chebyshev tables of phi, phi' built from ``modes``).
     """
 
     vehicle: Vehicle
     modes: eqx.Module
+    table: ModeTable
     n_modes = 3
 
     def __init__(self, vehicle: Vehicle):
@@ -448,6 +512,7 @@ class PhysicsModel(AbstractModel):
                 f"vehicle must be a jaxhsv.vehicle.Vehicle; got {type(vehicle).__name__}")
         self.vehicle = vehicle
         self.modes = _vehicle_modes(vehicle)
+        self.table = ModeTable.from_modes(self.modes)
 
     @property
     def mass(self):
@@ -477,4 +542,5 @@ class PhysicsModel(AbstractModel):
     def forces(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
         """Forces at one point; see `physics_forces` for units, ranges and outputs."""
         _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
-        return _core_jit(self.vehicle, self.modes, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
+        return _core_jit(self.vehicle, self.modes, self.table, V, h, alpha, Q, eta, eta_dot,
+                         delta_e, phi)

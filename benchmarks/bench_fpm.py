@@ -1,0 +1,120 @@
+"""Physics-based model throughput: all effects on, random Table 1 points, f64 and f32.
+
+Reports compile time apart from run time, points/s, the ratio against a Python loop over the
+jitted single-point function (a few hundred calls timed and scaled to the batch), XLA's FLOP
+count per point and the achieved fraction of this machine's measured peak (a large f64/f32
+matmul timed in the same run). Target (issue 4): >= 1e5 points/s in f64 on 2 cores, compile
+<= 10 s.
+"""
+
+import time
+
+import numpy as np
+
+from benchmarks import _harness
+
+
+def _points(n, dtype, seed=0):
+    from jaxhsv.units import DEG
+
+    rng = np.random.default_rng(seed)
+    lo = np.array([7500, 80000, -5 * DEG, 0, -0.3, -0.03, -0.003, -3, -0.3, -0.03, -10 * DEG,
+                   0.05])
+    hi = np.array([11000, 95000, 5 * DEG, 0, 0.4, 0.04, 0.004, 4, 0.4, 0.04, 10 * DEG, 0.6])
+    return (lo + (hi - lo) * rng.random((n, 12))).astype(dtype)
+
+
+def _peak_flops(dtype, n=2048):
+    import jax
+    import jax.numpy as jnp
+
+    a = jnp.ones((n, n), dtype)
+    f = jax.jit(lambda x: x @ x)
+    _harness.block(f(a))
+    t = _harness.time_call(f, a, repeat=3)
+    return 2.0 * n**3 / t
+
+
+def _flops(compiled):
+    try:
+        ca = compiled.cost_analysis()
+        if isinstance(ca, (list, tuple)):
+            ca = ca[0]
+        return float(ca.get("flops", float("nan")))
+    except Exception:  # pragma: no cover - cost analysis not available on every backend
+        return float("nan")
+
+
+def run(quick: bool = False):
+    import jax
+    import jax.numpy as jnp
+
+    from jaxhsv.models.fpm import PhysicsModel
+    from jaxhsv.vehicle import literature_vehicle
+
+    model = PhysicsModel(literature_vehicle())
+
+    def one(m, x):
+        f = m.forces(x[0], x[1], x[2], x[3], x[4:7], x[7:10], x[10], x[11])
+        return jnp.concatenate([jnp.stack([f.L, f.D, f.T, f.M]), f.N]), f.regime
+
+    batched = jax.jit(jax.vmap(one, in_axes=(None, 0)))
+    single = jax.jit(one)
+    rows = []
+    sizes = [1000] if quick else [100_000, 1_000_000]
+    chunk = 100_000
+    for dtype in (np.float64, np.float32):
+        mdl = jax.tree_util.tree_map(
+            lambda a, dt=dtype: a.astype(dt) if isinstance(a, jax.Array) and jnp.issubdtype(
+                a.dtype, jnp.floating) else a, model)
+        peak = _peak_flops(dtype)
+        nb = min(chunk, sizes[0])
+        xb = jnp.asarray(_points(nb, dtype))
+        t0 = time.perf_counter()
+        comp = batched.lower(mdl, xb).compile()
+        c_s = time.perf_counter() - t0
+        flops_chunk = _flops(comp)
+        # Python loop baseline over the jitted single-point function
+        t0 = time.perf_counter()
+        c1 = single.lower(mdl, xb[0]).compile()
+        c1_s = time.perf_counter() - t0
+        nloop = 50 if quick else 300
+        _harness.block(c1(mdl, xb[0]))
+        t0 = time.perf_counter()
+        for i in range(nloop):
+            _harness.block(c1(mdl, xb[i % nb]))
+        per_call = (time.perf_counter() - t0) / nloop
+        for n in sizes:
+            xs = jnp.asarray(_points(n, dtype, seed=1))
+            nchunks = max(1, n // nb)
+
+            def run_all(xs=xs, nchunks=nchunks, comp=comp, mdl=mdl, nb=nb):
+                out = None
+                for k in range(nchunks):
+                    out = comp(mdl, xs[k * nb:(k + 1) * nb])
+                return out
+
+            _harness.block(run_all())
+            t = _harness.time_call(run_all, repeat=2 if not quick else 3)
+            valid = int(np.sum((np.asarray(comp(mdl, xs[:nb])[1]) & 0x7F) == 0))
+            fpp = flops_chunk / nb
+            rows.append(_harness.record(
+                f"fpm_{np.dtype(dtype).name}_n{n}", n=n, run_s=t, compile_s=c_s,
+                baseline_name=f"python loop of jitted single point ({nloop} calls, scaled)",
+                baseline_s=per_call * n, target=">=1e5 pts/s f64, compile<=10 s",
+                extra={"dtype": np.dtype(dtype).name, "chunk": nb,
+                       "single_compile_s": c1_s, "single_call_s": per_call,
+                       "flops_per_point": fpp,
+                       "achieved_flops_per_s": fpp * n / t,
+                       "peak_matmul_flops_per_s": peak,
+                       "fraction_of_peak": fpp * n / t / peak,
+                       "valid_in_first_chunk": valid}))
+    return rows
+
+
+if __name__ == "__main__":
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    rows = run(quick=True)
+    _harness.print_table(rows)
