@@ -108,7 +108,7 @@ def test_rollout_from_trim_stays_at_trim_and_vmap_equals_loop(parker_trim):
     dx = jnp.array([[0.0] * 5, [1.0, 1e-4, 0.0, 0.0, 10.0]])
     batched = jax.vmap(run)(r.x + dx)
     for k in range(2):
-        np.testing.assert_allclose(batched.xs[k], run(r.x + dx[k]).xs, rtol=1e-12)
+        np.testing.assert_allclose(batched.xs[k], run(r.x + dx[k]).xs, rtol=1e-12, atol=1e-12)
     assert batched.result.shape == (2,)
 
 

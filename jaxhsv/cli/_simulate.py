@@ -57,8 +57,9 @@ def run(args):
     names = list(sol.state_names) + ["delta_e", "phi"]
     data = np.column_stack([np.asarray(sol.ts), np.asarray(sol.xs), np.asarray(sol.us)])
     buf = io.StringIO()
-    buf.write("# jaxhsv simulate: model=%s vehicle=%s; units ft, s, rad; result=%d (%s)\n" % (
-        args.model, args.vehicle, int(sol.result), "; ".join(describe_sim(sol.result))))
+    msgs = "; ".join(describe_sim(sol.result))
+    buf.write(f"# jaxhsv simulate: model={args.model} vehicle={args.vehicle}; units ft, s, rad; "
+              f"result={int(sol.result)} ({msgs})\n")
     np.savetxt(buf, data, delimiter=",", header=",".join(["t"] + names), comments="",
                fmt="%.12g")
     atomic_write_text(args.csv, buf.getvalue())

@@ -19,13 +19,12 @@ The thrust coefficients beta_i are the ones Parker et al. evaluate at their trim
 (85,000 ft, 7702.0808 ft/s); away from it they are a frozen approximation [parker].
 """
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from ..atmosphere import us76
 from .._results import Regime
+from ..atmosphere import us76
 from .base import AbstractModel, Forces
 
 
