@@ -4,8 +4,10 @@ import importlib.util
 import pathlib
 
 import numpy as np
+import pytest
 
 
+@pytest.mark.slow
 def test_lqr_tuning_example_small():
     path = pathlib.Path(__file__).parents[1] / "examples" / "lqr_tuning.py"
     spec = importlib.util.spec_from_file_location("lqr_tuning", path)
