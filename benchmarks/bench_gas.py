@@ -45,7 +45,8 @@ def run(quick: bool = False):
     from jaxhsv import gas
 
     n = 10_000 if quick else 1_000_000
-    n_base = min(n, 100_000)  # pygasflow subset (linear scaling to n)
+    n_base = min(n, 100_000)  # pygasflow subset for beta_from_mach_theta (linear scaling to n)
+    n_solver = min(n, 20_000)  # the full solver is ~1.4 ms/point: 20k points take ~30 s
     M, th = _points(n)
     Mj, thj = jnp.asarray(M), jnp.asarray(th)
     rows = []
@@ -73,7 +74,7 @@ def run(quick: bool = False):
             run_s=run_s,
             compile_s=c_s,
             baseline_name="pygasflow.oblique_shockwave_solver"
-            + (f" (timed on {n_base}, x{n // n_base} scaled)" if n_base < n else ""),
+            + (f" (timed on {n_solver}, x{n // n_solver} scaled)" if n_solver < n else ""),
             baseline_s=base,
             target=">= 50x",
             extra={"max_rel_diff_beta_vs_baseline": err},

@@ -360,6 +360,7 @@ def test_float32_accuracy_and_dtype():
     assert gas.normal_shock(jnp.float32(2.0)).M2.dtype == jnp.float32
 
 
+@pytest.mark.slow  # turn's vmap/loop test covers the shared code path in the default run
 def test_vmap_loop_jit_agree():
     M = np.array([1.5, 3.0, 7.0])
     th = np.array([0.05, 0.3, 0.5])

@@ -152,16 +152,17 @@ def test_invariants_random():
     room = gas.nu_max() - np.asarray(gas.prandtl_meyer(M))  # expansion room before vacuum
     u = rng.uniform(-1.0, 1.0, 2000)
     d = np.where(u > 0, u * tmax, 0.999 * u * room)
-    r = gas.turn(M, d)
+    # plus a sweep in delta at M = 4 (pressure must rise monotonically), in the same call
+    dd = np.linspace(-0.5, 0.9, 300) * float(gas.max_deflection(4.0))
+    rr = gas.turn(np.concatenate([M, np.full_like(dd, 4.0)]), np.concatenate([d, dd]))
+    r = jax.tree_util.tree_map(lambda a: a[:2000], rr)
+    pp = np.asarray(rr.p_ratio[2000:])
     comp = d > 0
     assert np.all(np.asarray(r.regime) == 0)
     p0 = np.asarray(r.p0_ratio)
     assert np.all(p0[comp] <= 1.0 + 1e-15) and np.all(p0[~comp] == 1.0)
     p = np.asarray(r.p_ratio)
     assert np.all(p[comp] > 1.0) and np.all(p[~comp] <= 1.0)
-    # pressure increases monotonically with delta at fixed M
-    dd = np.linspace(-0.5, 0.9, 301) * float(gas.max_deflection(4.0))
-    pp = np.asarray(gas.turn(np.full_like(dd, 4.0), dd).p_ratio)
     assert np.all(np.diff(pp) > 0)
 
 

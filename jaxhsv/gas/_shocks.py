@@ -181,7 +181,7 @@ def _max_deflection_free(M1, gamma):
     M1, gamma = as_float(M1, gamma)
     ok = (M1 >= 1) & jnp.isfinite(M1)
     Ms = double_where(ok, M1, 2.0)
-    th = _theta_of_beta(_beta_star(Ms, gamma), Ms, gamma)
+    th = jnp.arctan(_tan_theta_of_y(_y_star(Ms, gamma), Ms, gamma))
     return jnp.where(ok, jnp.maximum(th, 0.0), jnp.nan)
 
 
@@ -195,20 +195,20 @@ def max_deflection_wave_angle(M1, gamma=1.4):
     return jnp.where(ok, _beta_star(Ms, gamma), jnp.nan)
 
 
-def _weak_beta_closed_form(M1, theta, gamma):
-    """Middle root of the cubic in x = sin^2 beta (NACA 1135 eq. 150), trigonometric form.
+def _weak_sin2beta_closed_form(M1, tt, gamma):
+    """Middle root x = sin^2 beta of the cubic of NACA 1135 eq. 150, trigonometric form.
 
-    x^3 + b x^2 + c x + d = 0 with
-        b = -(M^2 + 2)/M^2 - gamma sin^2 theta,
-        c = (2 M^2 + 1)/M^4 + ((gamma+1)^2/4 + (gamma-1)/M^2) sin^2 theta,
-        d = -cos^2 theta / M^4.
+    x^3 + b x^2 + c x + d = 0 with (s2 = sin^2 theta = tt^2/(1 + tt^2), tt = tan theta)
+        b = -(M^2 + 2)/M^2 - gamma s2,
+        c = (2 M^2 + 1)/M^4 + ((gamma+1)^2/4 + (gamma-1)/M^2) s2,
+        d = -(1 - s2)/M^4.
     For an attached shock the three roots are real; the smallest is the entropy-decreasing
     solution, the middle one the weak shock and the largest the strong shock (NACA 1135,
     p. 618). Written for this project from the formulas above (Thompson 1950; Hartley,
     Brandis & Mossayebi 1991 use the same trigonometric solution).
     """
     M2 = M1 * M1
-    sth2 = jnp.sin(theta) ** 2
+    sth2 = tt * tt / (1.0 + tt * tt)
     b = -(M2 + 2.0) / M2 - gamma * sth2
     c = (2.0 * M2 + 1.0) / (M2 * M2) + (0.25 * (gamma + 1.0) ** 2 + (gamma - 1.0) / M2) * sth2
     d = -(1.0 - sth2) / (M2 * M2)
@@ -220,8 +220,14 @@ def _weak_beta_closed_form(M1, theta, gamma):
     arg = jnp.clip(-0.5 * Q / (r * r * r), -1.0, 1.0)  # = (3Q/(2P)) sqrt(-3/P)
     phi = jnp.arccos(arg)
     t = 2.0 * r * jnp.cos(phi / 3.0 - 2.0 * math.pi / 3.0)
-    x = jnp.clip(t - b / 3.0, 0.0, 1.0)
-    return jnp.arcsin(jnp.sqrt(x))
+    return jnp.clip(t - b / 3.0, 0.0, 1.0)
+
+
+def _tan_theta_of_y(y, M1, gamma):
+    """tan(theta) for y = M1^2 sin^2 beta - 1 (NACA 1135 eq. 138 in y, no trigonometry)."""
+    m = M1 * M1 - 1.0
+    q = jnp.sqrt(jnp.maximum(m - y, 0.0) / (1.0 + y))
+    return 2.0 * y * q / ((gamma + 1.0) * M1 * M1 - 2.0 * y)
 
 
 def _y_star(M1, gamma):
@@ -253,13 +259,13 @@ _N_NEWTON = 8  # Newton steps on H after the closed form [ours]. The closed-form
 
 def _weak_y_solve(M1, theta, gamma):
     ystar = _y_star(M1, gamma)
-    beta0 = _weak_beta_closed_form(M1, theta, gamma)
+    tt = jnp.tan(theta)
+    x0 = _weak_sin2beta_closed_form(M1, tt, gamma)
     margin = 8.0 * jnp.sqrt(jnp.finfo(ystar.dtype).eps) * (1.0 + ystar)
-    y0 = jnp.clip(M1 * M1 * jnp.sin(beta0) ** 2 - 1.0 - margin, 0.0, ystar)
+    y0 = jnp.clip(M1 * M1 * x0 - 1.0 - margin, 0.0, ystar)
     tiny = jnp.finfo(y0.dtype).tiny
     m = M1 * M1 - 1.0
     A = (gamma + 1.0) * M1 * M1
-    tt = jnp.tan(theta)
 
     def body(_, y):
         # H and dH/dy in closed form: q = sqrt((m-y)/(1+y)), dq/dy = -(m+1)/(2 q (1+y)^2)
@@ -302,13 +308,23 @@ def _oblique_unchecked(M1, theta, gamma):
     finite = jnp.isfinite(M1) & jnp.isfinite(theta) & jnp.isfinite(gamma)
     supersonic = M1 > 1
     Ms = double_where(finite & supersonic, M1, 2.0)
-    thmax = _theta_of_beta(_beta_star(Ms, gamma), Ms, gamma)
-    attached = (theta >= 0) & (theta <= thmax)
+    # attached iff 0 <= theta <= theta_max; compared through tan (monotone on [0, pi/2)) so no
+    # inverse trigonometry is needed for theta_max here
+    tan_max = _tan_theta_of_y(_y_star(Ms, gamma), Ms, gamma)
+    in_quadrant = (theta >= 0) & (theta < 0.5 * math.pi)
+    tt_raw = jnp.tan(double_where(in_quadrant, theta, 0.0))
+    # a few ulps of slack so that theta = max_deflection(M1) itself (= atan(tan_max)) is attached
+    attached = in_quadrant & (tt_raw <= tan_max * (1.0 + 4.0 * jnp.finfo(tt_raw.dtype).eps))
     valid = finite & supersonic & attached
     ths = double_where(valid, theta, 0.0)
     y = _weak_y(Ms, ths, gamma)
     Mn1 = jnp.sqrt(1.0 + y)
-    beta = jnp.arcsin(Mn1 / Ms)
+    sb = Mn1 / Ms
+    beta = jnp.arcsin(sb)
+    cb = jnp.sqrt((Ms * Ms - 1.0 - y) / (Ms * Ms))  # cos(beta), no cancellation
+    tt = jnp.tan(ths)
+    cth = 1.0 / jnp.sqrt(1.0 + tt * tt)
+    sin_b_minus_th = (sb - cb * tt) * cth  # sin(beta - theta)
     gm1 = gamma - 1.0
     gp1 = gamma + 1.0
     # normal-shock relations at Mn1 written in y = Mn1^2 - 1 (no cancellation near theta = 0)
@@ -317,7 +333,7 @@ def _oblique_unchecked(M1, theta, gamma):
     T = p / rho
     Mn2 = jnp.sqrt((gm1 * (1.0 + y) + 2.0) / (2.0 * gamma * (1.0 + y) - gm1))
     p0 = jnp.exp((gamma * jnp.log(rho) - jnp.log(p)) / gm1)
-    M2 = Mn2 / jnp.sin(beta - ths)
+    M2 = Mn2 / sin_b_minus_th
     regime = regime_or(
         (~finite, Regime.NONFINITE_INPUT),
         (finite & ~supersonic, Regime.SUBSONIC),
