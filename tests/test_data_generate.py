@@ -225,7 +225,7 @@ import jax, numpy as np
 jax.config.update("jax_enable_x64", True)
 from test_data_toy import ToyModel
 from jaxhsv.data import generate, table1
-db = generate(ToyModel(), table1(seed=3), 200, chunk_size=64)
+db = generate(ToyModel(), table1(seed=3), 200, chunk_size=50)  # 4 devices: padded to 52
 np.savez({out!r}, **db.arrays)
 print(json.dumps({{"n_devices": len(jax.devices())}}))
 """

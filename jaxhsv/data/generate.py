@@ -8,10 +8,12 @@ uninterrupted run.
 
 Chunks: every chunk has the same size (the last is padded by repeating its last point and
 trimmed after), so there is exactly one compilation. Each chunk is split across all of
-``jax.devices()`` with a ``NamedSharding`` over a 1-D mesh (the chunk size is rounded up to a
-multiple of the device count), so several GPUs -- or hosts, with ``jax.distributed`` -- are used
-without code changes. Per-sample computations are independent, so the result does not depend on
-the number of devices (tested bit for bit with 4 forced host devices).
+``jax.devices()`` with a ``NamedSharding`` over a 1-D mesh (the compiled size is the chunk size
+rounded up so that every device's shard is a multiple of 8 samples, padded the same way; chunk boundaries and files
+do not depend on the device count, so a run can be resumed on a machine with other devices), so
+several GPUs -- or hosts, with ``jax.distributed`` -- are used without code changes. Per-sample computations are independent, so the result does not depend on
+the number of devices (tested bit for bit with 4 forced host devices, including a chunk size
+that is not a multiple of the device count).
 
 Per-sample outputs: the inputs (``V, Ma, h, alpha, Q, delta_e, phi, eta1..3, eta_dot1..3``),
 ``L, D, T, M, N1..N{n_modes}``, ``qbar``, ``regime`` and the coefficients
@@ -53,6 +55,8 @@ INPUT_FIELDS = (
     "eta_dot3",
 )
 _DESIGN_VARS = tuple(k for k in INPUT_FIELDS if k not in ("V", "Ma")) + ("speed",)
+
+_LANES = 8  # pad per-device shards to a multiple of this (ours; see _Runner)
 
 # [parker] defaults, SPEC section 9, used when the model provides no reference quantities.
 DEFAULT_S = 17.0  # ft^2/ft
@@ -262,7 +266,12 @@ class _Runner:
 
         self.devices = jax.devices()
         nd = len(self.devices)
-        self.chunk = int(math.ceil(int(chunk_size) / nd) * nd)
+        # Each device's shard is padded to a multiple of _LANES: XLA:CPU evaluates a remainder
+        # that does not fill a SIMD vector with scalar code whose last-ulp rounding can differ
+        # (measured: 50 samples on 1 vs 4 devices differed by 1 ulp in 3 of 200 values; with
+        # shards that are multiples of 8 the results are bit-identical).
+        per = _LANES * math.ceil(int(chunk_size) / (nd * _LANES))
+        self.chunk = int(per * nd)
         self.dtype = dtype
         self.speed_var = design.speed_variable
         mesh = Mesh(np.asarray(self.devices), ("samples",))
@@ -382,7 +391,8 @@ def generate(
         model: any ``jaxhsv.models.base.AbstractModel``.
         design: the sampling design (``jaxhsv.data.design``).
         n: number of samples (ignored for grid designs).
-        chunk_size: samples per compiled call (rounded up to a multiple of the device count).
+        chunk_size: samples per chunk (the compiled call is padded up to a multiple of the
+            device count).
         dtype: float32 or float64 (default: float64 if x64 is enabled, else float32).
         S, c_ref, z_T: reference quantities for the coefficients (see
             ``reference_quantities``) [ft^2/ft, ft, ft].
@@ -395,7 +405,7 @@ def generate(
     N, dt, (S, c, zT), runner = _setup(model, design, n, chunk_size, dtype, S, c_ref, z_T)
     bar = _Progress(N, quiet=not progress)
     pieces = {k: [] for k in output_fields(model)}
-    for start, stop in _chunk_bounds(N, runner.chunk):
+    for start, stop in _chunk_bounds(N, int(chunk_size)):
         out = runner(design.points(N, start, stop))
         for k in pieces:
             pieces[k].append(out[k])
@@ -470,7 +480,7 @@ def generate_to_file(
         "format": "jaxhsv-database-partial",
         "fingerprint": dio.fingerprint(prov),
         "n_samples": N,
-        "chunk_size": runner.chunk,
+        "chunk_size": int(chunk_size),
         "fields": list(fields),
         "design": design.to_dict(),
         "model_class": prov["model_class"],
@@ -497,7 +507,9 @@ def generate_to_file(
         os.makedirs(pdir, exist_ok=True)
         dio.atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
 
-    bounds = _chunk_bounds(N, runner.chunk)
+    for f in glob.glob(os.path.join(pdir, ".tmp-*")):  # left by a killed write
+        os.unlink(f)
+    bounds = _chunk_bounds(N, int(chunk_size))
     bar = _Progress(N, quiet=not progress)
     n_skip = n_comp = n_bad = n_comp_samples = 0
     t0 = time.perf_counter()
