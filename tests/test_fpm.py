@@ -5,6 +5,7 @@ vmap, dtypes and bad inputs. Few compilations: one jitted function per option se
 import math
 import warnings
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -338,3 +339,46 @@ def test_gradients_match_central_differences(model, single, jac_fun, point):
         # lbf ft/ft for M, 1e4 for N): e.g. dM/d eta_dot_3 ~ 0.06 is below FD resolution at 1e-6
         tol = 1e-6 * np.abs(J[:, j]) + 10 * np.finfo(float).eps * S_OUT / hj
         assert np.all(np.abs(J[:, j] - fd) <= tol), (point, j, J[:, j], fd)
+
+
+def test_float32_in_float32_out(model, single):
+    x64 = jnp.asarray(pack(eta=ETA7, eta_dot=(1.0, 0.1, 0.01)))
+    f64 = single(model, x64)
+    f32 = single(model, x64.astype(jnp.float32))
+    for a in (f32.L, f32.D, f32.T, f32.M, f32.N):
+        assert a.dtype == jnp.float32
+    assert int(f32.regime) == int(f64.regime) == 0
+    np.testing.assert_allclose(np.asarray(f32.L), np.asarray(f64.L), rtol=2e-4)
+    np.testing.assert_allclose(np.asarray(f32.T), np.asarray(f64.T), rtol=2e-4)
+    np.testing.assert_allclose(np.asarray(f32.D), np.asarray(f64.D), rtol=5e-3)
+    # M and N are differences of large terms: compare against their term scale
+    assert abs(float(f32.M) - float(f64.M)) < 1e-5 * 2e5
+    np.testing.assert_allclose(np.asarray(f32.N), np.asarray(f64.N), atol=1e-5 * 1e4)
+
+
+@pytest.mark.slow
+def test_gradients_wrt_vehicle_parameters(veh):
+    """d(weighted L, D, T, M, N)/d(vehicle) by AD (through the beam eigenproblem, geometry,
+    engine) vs central differences, and finite for every leaf."""
+    x = pack(eta=ETA7, eta_dot=(1.0, 0.1, 0.01))
+    w = jnp.asarray([1e-4, 1e-3, 1e-3, 1e-5, 1e-2, 1e-2, 1e-2])
+
+    def scalar(v):
+        return jnp.dot(w, _outputs(PhysicsModel(v).forces(*unpack(jnp.asarray(x)))))
+
+    g = eqx.filter_jit(eqx.filter_grad(scalar))(veh)
+    leaves = jax.tree_util.tree_leaves(eqx.filter(g, eqx.is_inexact_array))
+    assert all(np.all(np.isfinite(np.asarray(a))) for a in leaves)
+    sj = eqx.filter_jit(scalar)
+    for name, h in (("x_cg", 1e-3), ("z_cg", 1e-3), ("c_e", 1e-3), ("x_hinge", 1e-3),
+                    ("eta_c", 1e-5), ("T_wall", 1e-1), ("tau_1L", 1e-6), ("h_i", 1e-4),
+                    ("A_n", 1e-5), ("h_thrust", 1e-3), ("L_f", 1e-4)):
+        def at(val, name=name):
+            v = eqx.tree_at(lambda t: getattr(t, name), veh, jnp.asarray(val))
+            if name == "L_f":  # keep the outline closed: move L_a with it
+                v = eqx.tree_at(lambda t: t.L_a, v, veh.L_a + veh.L_f - val)
+            return v
+        v0 = float(getattr(veh, name))
+        fd = (float(sj(at(v0 + h))) - float(sj(at(v0 - h)))) / (2 * h)
+        ad = float(getattr(g, name)) - (float(g.L_a) if name == "L_f" else 0.0)
+        assert ad == pytest.approx(fd, rel=1e-5, abs=1e-9), (name, ad, fd)
