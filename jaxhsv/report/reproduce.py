@@ -175,37 +175,48 @@ def step_aero(ctx):
     from ..plotting import aero
 
     veh = ctx.cache["vehicle"]
-    f45 = aero.plot_figure4_5(veh, ctx.fig_dir)
-    f6 = aero.plot_figure6(veh, ctx.fig_dir)
-    figs, data = [], {}
-    for res, caps in ((f45, ("Figure 4: lift vs alpha", "Figure 5: drag vs alpha")),
-                      (f6, ("Figure 6: thrust vs Delta tau_1",))):
-        paths = res["paths"] if isinstance(res, dict) else res[0]
-        for p, cap in zip(paths, caps):
-            figs.append((p, cap + " (with/without flexible and viscous effects)."))
-        if isinstance(res, dict):
-            data.update({k: v for k, v in res.items() if k != "paths"})
+    paths45, d45 = aero.plot_figure4_5(veh, ctx.fig_dir)
+    path6, d6 = aero.plot_figure6(veh, ctx.fig_dir)
+    a = np.asarray(d45["alpha_deg"])
+    i0 = int(np.argmin(np.abs(a - TABLE7["alpha_deg"])))
+    D_inv = float(d45["rigid_inviscid"]["D"][i0])
+    D_vis = float(d45["rigid_viscous"]["D"][i0])
+    L_inv = float(d45["rigid_inviscid"]["L"][i0])
+    L_flex = float(d45["flexible_inviscid"]["L"][i0])
+    D_flex = float(d45["flexible_inviscid"]["D"][i0])
+    visc_share = (D_vis - D_inv) / D_vis if D_vis else float("nan")
+    flex_L = abs(L_flex - L_inv) / abs(L_inv) if L_inv else float("nan")
+    flex_D = abs(D_flex - D_inv) / abs(D_inv) if D_inv else float("nan")
+    T = np.asarray(d6["T"])
+    dt = np.asarray(d6["dtau1_deg"])
+    ok = np.isfinite(T)
+    slope = float(np.polyfit(dt[ok], T[ok], 1)[0]) if ok.sum() > 2 else float("nan")
+    rows = [
+        {"quantity": f"viscous share of drag at alpha = {a[i0]:.2f} deg", "paper": "large",
+         "jaxhsv": f"{visc_share:.0%}", "note": "Figure 5: 'viscous drag is large'"},
+        {"quantity": "flexible effect on lift / drag (Table 7 eta, Table 1 eta_dot maxima)",
+         "paper": "small", "jaxhsv": f"{flex_L:.1%} / {flex_D:.1%}",
+         "note": "Figures 4-5: 'flexible effects are relatively small'"},
+        {"quantity": "dT/d(Delta tau_1) [lbf/ft per deg]", "paper": "< 0 (Figure 6)",
+         "jaxhsv": slope,
+         "note": "SPEC 1 sign: Delta tau_1 adds to the forebody incidence. A negative "
+         "(nose-up) forebody deflection, as at the paper's trim, lowers the capture and the "
+         "thrust; see docs/propulsion.md on the sign of the paper's Figure 6."},
+    ]
     return {
         "title": "Aerodynamics and thrust: Figures 4, 5, 6",
-        "text": _aero_findings(data),
-        "figures": figs,
-        "data": data,
+        "rows": rows,
+        "figures": [
+            (paths45[0], "Figure 4 equivalent: lift vs alpha with/without flexible and viscous "
+             "effects."),
+            (paths45[1], "Figure 5 equivalent: drag vs alpha with/without flexible and viscous "
+             "effects."),
+            (path6, "Figure 6 equivalent: thrust vs the forebody deflection Delta tau_1."),
+        ],
+        "data": {"figure4_5": d45, "figure6": d6, "viscous_drag_share": visc_share,
+                 "flexible_lift_change": flex_L, "flexible_drag_change": flex_D,
+                 "thrust_slope_per_deg": slope},
     }
-
-
-def _aero_findings(data):
-    out = []
-    for key, text in (
-        ("findings", None),
-        ("trend_text", None),
-    ):
-        if key in data:
-            out.append(str(data[key]) if text is None else text)
-    return "\n\n".join(out) if out else (
-        "Paper: viscous drag is a large part of the drag, flexible effects are small (Figures "
-        "4-5); thrust falls as the forebody deflection grows (Figure 6). See the figure data in "
-        "results.json for the trends jaxhsv gives."
-    )
 
 
 def step_fit(ctx):
@@ -484,7 +495,7 @@ STEPS = [
 def _summary_rows(sections):
     """The headline comparison: a few rows from each section."""
     keep = []
-    for key in ("structure", "trim", "stability", "parker"):
+    for key in ("structure", "aero", "trim", "stability", "parker"):
         sec = sections.get(key, {})
         for r in sec.get("rows", [])[: (5 if key != "stability" else 8)]:
             keep.append(r)
