@@ -119,6 +119,10 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--iters", type=int, default=20, help="LM iterations")
     ap.add_argument("--reg", type=float, default=1e-2, help="pull towards the start (z units)")
+    ap.add_argument("--eta-weight", type=float, default=0.0,
+                    help="weight of the eta errors relative to the rigid ones (default 0: the "
+                         "first run with weight 1 pinned four parameters at their bounds and "
+                         "still missed delta_e by 12 %%, so eta is reported, not fitted)")
     ap.add_argument("--write", action="store_true",
                     help="write jaxhsv/vehicle/calibrated_vehicle.json")
     ap.add_argument("--out", default=None, help="alternative output path")
@@ -133,6 +137,7 @@ def main(argv=None):
     to_theta = lambda z: lo + (hi - lo) * 0.5 * (1 + np.tanh(z))
     dtheta_dz = lambda z: (hi - lo) * 0.5 / np.cosh(z) ** 2
     W = 1.0 / (TOL * np.abs(TARGET))
+    W[3:] *= np.sqrt(args.eta_weight)
 
     p_start = TARGET.copy()
     print("compiling the FPM residual Jacobian (one compile; minutes on a small CPU) ...",
@@ -202,6 +207,7 @@ def main(argv=None):
             "start_parameters": {n: float(t) for (n, _, _), t in zip(PARAMS, theta0)},
             "bounds": {n: [a, b] for n, a, b in PARAMS},
             "targets_met": met,
+            "eta_weight": args.eta_weight,
             "cost_history": history,
             "note": "calibration is not validation (SPEC section 11); the beam is the eq. 27 "
                     "calibrated beam and is not changed here",
