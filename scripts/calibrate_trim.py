@@ -21,6 +21,13 @@ Writes ``jaxhsv/vehicle/calibrated_vehicle.json`` (``--write``) in the format th
 ``jaxhsv.vehicle.calibrated_vehicle()`` applies, with the achieved errors in its provenance.
 
     python scripts/calibrate_trim.py [--iters 20] [--write]
+
+Achieved (2026-12-12, `--iters 30`, eta weight 0, ~2 min with the compilation cached, ~10 min
+cold on a loaded 2-core machine): alpha +0.003 %, delta_e +0.003 %, phi -0.0001 %
+(m 319.59 slug/ft, x_cg 59.200 ft, z_cg 1.0005 ft, c_e 16.241 ft, x_hinge 84.368 ft,
+eta_c 0.6593, T_wall 1743.0 degR); eta = (0.3765, -0.0999, 0.0174) versus Table 7's
+(-0.15266, -0.013716, -0.0019934): not reached. With eta weight 1 the fit pinned x_cg, c_e,
+x_hinge and T_wall at their bounds and still missed delta_e by 12 % and eta1 by 60 %.
 """
 
 import argparse
