@@ -251,6 +251,7 @@ def test_total_pressure_never_rises_entropy_rises(grid):
 # ------------------------------------------------------------------------- gradients
 
 
+@pytest.mark.slow  # AD vs central differences below covers the default run
 def test_check_grads_f64():
     M = jnp.array([2.0, 5.0, 1.3, 10.0])
     t = jnp.array([0.1, 0.3, 0.05, 0.6])
@@ -371,3 +372,34 @@ def test_vmap_loop_jit_agree():
         for f in FIELDS:
             np.testing.assert_allclose(getattr(vm, f)[i], getattr(one, f), rtol=1e-14)
             np.testing.assert_allclose(getattr(jt, f)[i], getattr(one, f), rtol=1e-14)
+
+
+def test_newton_step_count_is_converged(monkeypatch):
+    # the fixed step count of the polish (docs/gas.md) must give the converged root: compare
+    # with 12 steps over theta/theta_max from 1e-12 to 1 - 1e-9, in float64 and float32
+    import jaxhsv.gas._shocks as S
+
+    rng = np.random.default_rng(8)
+    M = np.exp(rng.uniform(np.log(1.01), np.log(50.0), 1500))
+    frac = np.concatenate(
+        [
+            rng.uniform(0, 1, 500),
+            1 - 10 ** rng.uniform(-9, -1, 500),
+            10 ** rng.uniform(-12, -1, 500),
+        ]
+    )
+    th = frac * np.asarray(gas.max_deflection(M))
+    tt = np.tan(th)
+
+    def solve(n, dt):
+        monkeypatch.setattr(S, "_N_NEWTON", n)
+        f = jax.jit(lambda a, b: S._weak_y_solve(a, b, 1.4))  # fresh trace per call
+        return np.asarray(f(jnp.asarray(M, dt), jnp.asarray(tt, dt)), np.float64)
+
+    n0 = S._N_NEWTON
+    y, y12 = solve(n0, jnp.float64), solve(12, jnp.float64)
+    # within 1e-6 of theta_max the root is a near-double root: 2e-12 differences there
+    np.testing.assert_allclose(y, y12, rtol=5e-12, atol=1e-300)
+    m = frac < 0.99
+    y32, y32_12 = solve(n0, jnp.float32), solve(12, jnp.float32)
+    np.testing.assert_allclose(y32[m], y32_12[m], rtol=2e-6)

@@ -79,7 +79,8 @@ def turn_jacobian(M, d, g):
 
 
 def test_one_sided_derivatives_at_zero_equal_linear_theory():
-    M = jnp.array([1.2, 1.5, 2.0, 5.0, 20.0])
+    # 7 points: the same shape as the flags test, so turn_jacobian compiles once
+    M = jnp.array([1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 20.0])
     for g in (1.1, 1.4):
         gg = jnp.full_like(M, g)
         J = {d0: turn_jacobian(M, jnp.full_like(M, d0), gg) for d0 in (0.0, 1e-10, -1e-10)}
@@ -93,6 +94,29 @@ def test_one_sided_derivatives_at_zero_equal_linear_theory():
         np.testing.assert_allclose(J[0.0][0][:, 1], 0.0, atol=1e-12)
 
 
+def test_jacobian_vs_central_differences_both_branches():
+    # AD (turn_jacobian, already compiled for 7 points) vs central differences of turn
+    M = jnp.array([2.0, 4.0, 6.0, 1.5, 3.0, 8.0, 1.2])
+    d = jnp.array([0.2, -0.3, 0.05, -0.1, 0.4, -0.02, -0.25])
+    g = jnp.full_like(M, 1.4)
+    dM, dd = turn_jacobian(M, d, g)
+
+    def vals(m, dl):
+        r = gas.turn(m, dl)
+        return np.stack(
+            [np.asarray(getattr(r, f)) for f in ("M2", "p_ratio", "T_ratio", "rho_ratio")]
+        ).T
+
+    h = 1e-6
+    np.testing.assert_allclose(
+        dM, (vals(M + h, d) - vals(M - h, d)) / (2 * h), rtol=1e-6, atol=1e-9
+    )
+    np.testing.assert_allclose(
+        dd, (vals(M, d + h) - vals(M, d - h)) / (2 * h), rtol=1e-6, atol=1e-9
+    )
+
+
+@pytest.mark.slow
 def test_check_grads_both_branches():
     M = jnp.array([2.0, 4.0, 6.0, 1.5])
     d = jnp.array([0.2, -0.3, 0.05, -0.1])
@@ -170,12 +194,11 @@ def test_float32_and_vmap_loop():
     M = jnp.asarray([2.0, 3.0, 6.0], jnp.float32)
     d = jnp.asarray([0.1, -0.2, 0.0], jnp.float32)
     r = gas.turn(M, d)
-    r64 = gas.turn(np.asarray(M, np.float64), np.asarray(d, np.float64))
+    vm = jax.vmap(gas.turn)(np.asarray(M, np.float64), np.asarray(d, np.float64))
     for f in FIELDS:
         assert getattr(r, f).dtype == jnp.float32
-        np.testing.assert_allclose(getattr(r, f), getattr(r64, f), rtol=2e-5)
+        np.testing.assert_allclose(getattr(r, f), getattr(vm, f), rtol=2e-5)
     assert r.regime.dtype == jnp.int32
-    vm = jax.vmap(gas.turn)(np.asarray(M, np.float64), np.asarray(d, np.float64))
     for i in range(3):
         one = gas.turn(float(M[i]), float(d[i]))
         for f in FIELDS:

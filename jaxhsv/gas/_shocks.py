@@ -235,37 +235,39 @@ def _y_star(M1, gamma):
     return jnp.maximum(M1 * M1 * _sin2_beta_star(M1, gamma) - 1.0, 0.0)
 
 
-def _H(y, M1, theta, gamma):
+def _H(y, M1, tt, gamma):
     """Residual of the theta-beta-M relation in y = Mn1^2 - 1 = M1^2 sin^2 beta - 1 [ours].
 
     tan(theta) = 2 y sqrt((M^2-1-y)/(1+y)) / ((gamma+1) M^2 - 2 y) is NACA 1135 eq. 138
-    rewritten with sin^2 beta = (1+y)/M^2. H = 2 y sqrt((M^2-1-y)/(1+y)) - tan(theta)((gamma+1)
-    M^2 - 2y) is concave in y on [0, M^2-1] and, unlike the cubic, has the weak root as a
+    rewritten with sin^2 beta = (1+y)/M^2. H = 2 y sqrt((M^2-1-y)/(1+y)) - tt ((gamma+1) M^2 - 2y),
+    tt = tan(theta), is concave in y on [0, M^2-1] and, unlike the cubic, has the weak root as a
     *simple* root at theta = 0 (y = 0, H_y = 2 sqrt(M^2-1)) and no spurious root: it is
     well conditioned in every precision, with no cancellation in M^2 sin^2 beta - 1.
     """
     m = M1 * M1 - 1.0
     q = jnp.sqrt(jnp.maximum(m - y, 0.0) / (1.0 + y))
-    return 2.0 * y * q - jnp.tan(theta) * ((gamma + 1.0) * M1 * M1 - 2.0 * y)
+    return 2.0 * y * q - tt * ((gamma + 1.0) * M1 * M1 - 2.0 * y)
 
 
-_N_NEWTON = 8  # Newton steps on H after the closed form [ours]. The closed-form root is only
+_N_NEWTON = 4  # Newton steps on H after the closed form [ours]. The closed-form root is only
 # sqrt(eps) accurate near theta = 0 (where the weak and the spurious root of the cubic merge into
 # a double root) and near detachment (weak and strong merge); H has a simple root at theta = 0.
-# H is concave, so Newton started *left* of the weak root converges monotonically. We therefore
-# start a margin of 8 sqrt(eps)(1 + y*) below the closed-form root (more than its error), which
-# makes the iteration safe in float32 as well as float64.
+# H is concave, so Newton started *left* of the weak root converges monotonically. We start at
+# the larger of two lower bounds: the closed-form root moved left by 8 sqrt(eps)(1 + y*) (more
+# than its error) and the first Newton step from y = 0, tt A/(2(sqrt(M^2-1) + tt)) (good where
+# the closed form is poor, theta -> 0). This makes the iteration safe in float32 as well as
+# float64; the accuracy is checked against 12 steps by tests/test_gas_shocks.py.
 
 
-def _weak_y_solve(M1, theta, gamma):
+def _weak_y_solve(M1, tt, gamma):
     ystar = _y_star(M1, gamma)
-    tt = jnp.tan(theta)
     x0 = _weak_sin2beta_closed_form(M1, tt, gamma)
     margin = 8.0 * jnp.sqrt(jnp.finfo(ystar.dtype).eps) * (1.0 + ystar)
-    y0 = jnp.clip(M1 * M1 * x0 - 1.0 - margin, 0.0, ystar)
-    tiny = jnp.finfo(y0.dtype).tiny
     m = M1 * M1 - 1.0
     A = (gamma + 1.0) * M1 * M1
+    y_first = tt * A / (2.0 * (jnp.sqrt(m) + tt))  # Newton step from 0: a lower bound
+    y0 = jnp.clip(jnp.maximum(M1 * M1 * x0 - 1.0 - margin, y_first), 0.0, ystar)
+    tiny = jnp.finfo(y0.dtype).tiny
 
     def body(_, y):
         # H and dH/dy in closed form: q = sqrt((m-y)/(1+y)), dq/dy = -(m+1)/(2 q (1+y)^2)
@@ -278,26 +280,27 @@ def _weak_y_solve(M1, theta, gamma):
         step = jnp.where(ok, h / jnp.where(ok, dh, 1.0), 0.0)
         return jnp.clip(y - step, 0.0, ystar)
 
-    return jax.lax.fori_loop(0, _N_NEWTON, body, y0)
+    return jax.lax.fori_loop(0, _N_NEWTON, body, y0, unroll=True)  # unrolled: one fused kernel
 
 
 @jax.custom_jvp
-def _weak_y(M1, theta, gamma):
+def _weak_y(M1, tt, gamma):
+    """y(M1, tan theta, gamma) on the weak branch, with exact implicit derivatives."""
     return _weak_y_solve(
-        jax.lax.stop_gradient(M1), jax.lax.stop_gradient(theta), jax.lax.stop_gradient(gamma)
+        jax.lax.stop_gradient(M1), jax.lax.stop_gradient(tt), jax.lax.stop_gradient(gamma)
     )
 
 
 @_weak_y.defjvp
 def _weak_y_jvp(primals, tangents):
-    # Implicit differentiation of H(y; M1, theta, gamma) = 0: H_y = 2 sqrt(M^2-1) > 0 at
+    # Implicit differentiation of H(y; M1, tt, gamma) = 0: H_y = 2 sqrt(M^2-1) > 0 at
     # theta = 0, so dy is finite there (the one-sided derivative at theta = 0+); it becomes
     # infinite only at detachment, where H_y = 0, as the physics says.
-    M1, theta, gamma = primals
-    dM, dth, dg = tangents
-    y = _weak_y(M1, theta, gamma)
-    _, H_y = jax.jvp(lambda yy: _H(yy, M1, theta, gamma), (y,), (jnp.ones_like(y),))
-    _, H_rest = jax.jvp(lambda m, t, g: _H(y, m, t, g), (M1, theta, gamma), (dM, dth, dg))
+    M1, tt, gamma = primals
+    dM, dtt, dg = tangents
+    y = _weak_y(M1, tt, gamma)
+    _, H_y = jax.jvp(lambda yy: _H(yy, M1, tt, gamma), (y,), (jnp.ones_like(y),))
+    _, H_rest = jax.jvp(lambda m, t, g: _H(y, m, t, g), (M1, tt, gamma), (dM, dtt, dg))
     return y, -H_rest / H_y
 
 
@@ -316,13 +319,13 @@ def _oblique_unchecked(M1, theta, gamma):
     # a few ulps of slack so that theta = max_deflection(M1) itself (= atan(tan_max)) is attached
     attached = in_quadrant & (tt_raw <= tan_max * (1.0 + 4.0 * jnp.finfo(tt_raw.dtype).eps))
     valid = finite & supersonic & attached
-    ths = double_where(valid, theta, 0.0)
-    y = _weak_y(Ms, ths, gamma)
+    tt = jnp.where(valid, tt_raw, 0.0)  # tan(ths), computed once
+    y = _weak_y(Ms, tt, gamma)
     Mn1 = jnp.sqrt(1.0 + y)
+    Mt1 = jnp.sqrt(Ms * Ms - 1.0 - y)  # tangential Mach number M1 cos(beta), no cancellation
+    beta = jnp.arctan2(Mn1, Mt1)  # beta in (0, pi/2); atan2 is cheaper than arcsin in XLA
     sb = Mn1 / Ms
-    beta = jnp.arcsin(sb)
-    cb = jnp.sqrt((Ms * Ms - 1.0 - y) / (Ms * Ms))  # cos(beta), no cancellation
-    tt = jnp.tan(ths)
+    cb = Mt1 / Ms
     cth = 1.0 / jnp.sqrt(1.0 + tt * tt)
     sin_b_minus_th = (sb - cb * tt) * cth  # sin(beta - theta)
     gm1 = gamma - 1.0
@@ -356,7 +359,7 @@ def oblique_shock(M1, theta, gamma=1.4):
     """Weak attached oblique shock for a flow deflection ``theta``.
 
     The wave angle is the middle root of the cubic in sin^2 beta (closed form, trigonometric
-    solution), polished by eight Newton steps on the theta-beta-M relation written in
+    solution), polished by four Newton steps on the theta-beta-M relation written in
     y = M1^2 sin^2 beta - 1, where the weak root is simple even at theta = 0; derivatives are
     exact (implicit function theorem). The ratios are the normal-shock relations at
     Mn1 = sqrt(1 + y) = M1 sin(beta); M2 = Mn2/sin(beta - theta).
