@@ -3,8 +3,8 @@
 Rows (Parker's rigid COM by default; set ``JAXHSV_BENCH_FPM=1`` to add the physics-based model's
 single trim, whose compile takes minutes on a small CPU):
 - ``trim_single``: one trim after compilation (compile time apart).
-- ``trim_envelope_<N>``: N trims over a Mach x altitude grid in one call (scan over Mach rows,
-  vmap over altitudes). Baseline: a Python loop of ``scipy.optimize.fsolve`` over the *same*
+- ``trim_envelope_<N>``: N trims over a Mach x altitude grid in one ``trim_envelope`` call
+  (Newton on all points in one vmap; the warm-started Dogleg scan only for failed points). Baseline: a Python loop of ``scipy.optimize.fsolve`` over the *same*
   jitted scaled residual (same unknowns, bounds handled by the same reparameterisation), from
   the same default guess. Target ratio >= 100.
 - ``linearize_jacfwd`` vs a jitted central-difference Jacobian (vmapped columns):

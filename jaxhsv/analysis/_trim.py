@@ -458,11 +458,15 @@ def trim_envelope(
 ) -> TrimResult:
     """Trim over a Mach (or velocity) x altitude grid in one compiled call.
 
-    Design (ours): a ``lax.scan`` over the Mach rows, each row a ``vmap`` over the altitudes,
-    each point warm-started from the converged trim of the same altitude in the previous row
-    (continuation in Mach); the first row starts from the default guess. With ``retry``, points
-    that failed are re-solved once from the default guess (one more batched call, only if any
-    failed) and the better outcome is kept.
+    Design (ours), with the default ``solver=None``: (1) Newton on all points at once (one flat
+    ``vmap``) from the default guess -- the fastest where the point is trimmable; (2) only if
+    some failed: Dogleg over the grid as a ``lax.scan`` over the Mach rows, each row a ``vmap``
+    over the altitudes, each point warm-started from the converged trim of the same altitude in
+    the previous row (continuation in Mach), the first row from the default guess; its result
+    replaces pass 1 where pass 1 failed (so infeasible points carry Dogleg's finite
+    diagnostics); (3) with ``retry``, points still failing are re-solved from the default guess
+    (same compiled function as (2)) and the better outcome kept. With an explicit ``solver``
+    only (2) and (3) run, with that solver.
 
     Args:
         model: any ``AbstractModel``.
@@ -502,13 +506,35 @@ def trim_envelope(
     stol = float(np.finfo(dt).eps ** 0.75)
     slv = _make_solver(solver, stol, stol)
     V_j, h_j = jnp.asarray(V_grid, dt), jnp.asarray(h_grid, dt)
-    res = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv, int(max_steps), tol)
+    merge = lambda res, new, take: jax.tree_util.tree_map(
+        lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a), res, new)
+    if solver is None:
+        # Pass 1: Newton on every point at once from the default guess (one flat vmap: the
+        # cheapest when the point is feasible). Points where it fails go to the robust passes.
+        newton = _make_solver("newton", stol, stol)
+        res = _flat_core(model, V_j.reshape(-1), h_j.reshape(-1), lo, hi, newton,
+                         int(max_steps), tol)
+        res = jax.tree_util.tree_map(lambda a: a.reshape(V_grid.shape + a.shape[1:]), res)
+        failed = np.asarray(res.result) != 0
+        if failed.any():
+            again = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv,
+                                   int(max_steps), tol)
+            res = merge(res, again, failed)
+    else:
+        res = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv, int(max_steps),
+                             tol)
     if retry and bool(np.any(np.asarray(res.result) != 0)):
         # Same compiled function, every point from the default guess.
         again = _envelope_core(model, V_j, h_j, jnp.asarray(False), lo, hi, slv,
                                int(max_steps), tol)
         take = (np.asarray(res.result) != 0) & (np.asarray(again.result) == 0)
-        res = jax.tree_util.tree_map(
-            lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a),
-            res, again)
+        res = merge(res, again, take)
     return res
+
+
+@eqx.filter_jit
+def _flat_core(model, V, h, lo, hi, solver, max_steps, tol):
+    nan = jnp.full((3 + model.n_modes,), jnp.nan, V.dtype)
+    return jax.vmap(
+        lambda V_, h_: _trim_core.__wrapped__(model, V_, h_, nan, lo, hi, solver, max_steps, tol)
+    )(V, h)
