@@ -221,3 +221,19 @@ def test_prandtl_meyer_second_order_grads():
         modes=("fwd", "rev"),
         eps=1e-6,
     )
+
+
+def test_inverse_pm_step_count_is_converged(monkeypatch):
+    # the fixed Newton step count (docs/gas.md) gives the converged root: compare with 40 steps
+    import jaxhsv.gas._prandtl_meyer as P
+
+    rng = np.random.default_rng(9)
+    for g in (1.05, 1.4, 5 / 3):
+        frac = np.concatenate([rng.uniform(0, 1, 300), 10 ** rng.uniform(-12, -1, 100)])
+        nu = jnp.asarray(frac * gas.nu_max(g))
+        n0 = P._PM_ITERS
+        out = {}
+        for n in (n0, 40):
+            monkeypatch.setattr(P, "_PM_ITERS", n)
+            out[n] = np.asarray(jax.jit(lambda a, gg: P._inverse_pm_solve(a, gg))(nu, g))
+        np.testing.assert_allclose(out[n0], out[40], rtol=1e-14)

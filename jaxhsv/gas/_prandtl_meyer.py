@@ -109,13 +109,18 @@ def prandtl_meyer(M, gamma=1.4):
     return _pm_checked_free(M, gamma)
 
 
+_PM_ITERS = 10  # Newton steps of the inverse Prandtl-Meyer function [ours]: measured, 6 steps
+# already agree with 40 to 2e-15 (relative) for nu < (1 - 1e-6) nu_max and gamma in [1.05, 1.67];
+# closer to nu_max (M > ~1e5) the problem itself is conditioned as eps nu_max/(nu_max - nu).
+
+
 def _inverse_pm_solve(nu, gamma):
     """M with nu(M) = nu, 0 <= nu < nu_max, by Newton on x = log s, s = sqrt(M^2 - 1) [ours].
 
     Start from the asymptote that applies: near M = 1, nu ~ (1 - 1/k) s^3/3, so
     s0 = (3 nu k/(k - 1))^(1/3); near nu_max, nu_max - nu ~ (k - 1)/s, so s0 = (k-1)/(nu_max - nu)
     (k = (gamma+1)/(gamma-1)); the switch is at nu = nu_max/2. Steps in log s keep s > 0 and are
-    clipped to +-2 (a factor e^2) so no step can run away. A fixed 40 iterations, so every point
+    clipped to +-2 (a factor e^2) so no step can run away. A fixed 10 iterations, so every point
     costs the same; accuracy is checked by the tests over gamma in [1.05, 1.67] and nu from 0 to
     (1 - 1e-9) nu_max.
     """
@@ -137,7 +142,7 @@ def _inverse_pm_solve(nu, gamma):
         step = f / jnp.maximum(dfdx, tiny)
         return x - jnp.clip(step, -2.0, 2.0)
 
-    x = jax.lax.fori_loop(0, 40, body, x)
+    x = jax.lax.fori_loop(0, _PM_ITERS, body, x)
     s = jnp.exp(x)
     return jnp.sqrt(1.0 + s * s)
 
@@ -170,7 +175,7 @@ def _inverse_pm_free(nu, gamma):
 def inverse_prandtl_meyer(nu, gamma=1.4):
     """Mach number with Prandtl-Meyer angle ``nu`` (inverse of NACA 1135 eq. 171).
 
-    Newton's method on log sqrt(M^2 - 1) from an asymptotic start, a fixed 40 steps inside
+    Newton's method on log sqrt(M^2 - 1) from an asymptotic start, a fixed 10 steps inside
     ``lax.fori_loop``; derivatives are exact, dM/dnu = 1/(dnu/dM) (``jax.custom_jvp``).
 
     Args:
