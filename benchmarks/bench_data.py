@@ -107,24 +107,20 @@ def _fit_rows(path, n):
         jax.block_until_ready(cs.values)
         run = time.perf_counter() - t0
         res[method] = (cs, run, first)
-    diff = max(
-        float(
-            np.max(
-                np.abs(
-                    np.asarray(res["optax"][0].values_of(f))
-                    - np.asarray(res["lstsq"][0].values_of(f))
-                )
-            )
-            / np.max(np.abs(np.asarray(res["lstsq"][0].values_of(f))))
-        )
-        for f in res["lstsq"][0].forces
-    )
+    per_force = {}
+    for f in res["lstsq"][0].forces:
+        a = np.asarray(res["optax"][0].values_of(f))
+        b = np.asarray(res["lstsq"][0].values_of(f))
+        per_force[f] = float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+    vals = np.asarray(list(per_force.values()))
+    diff = float(np.max(vals)) if np.all(np.isfinite(vals)) else float("nan")
     iters = {f: res["optax"][0].stats[f]["optax"]["iterations"] for f in res["optax"][0].forces}
     for method in ("optax", "lstsq"):
         cs, run, first = res[method]
         extra = {
             "forces": len(cs.forces),
             "max_rel_diff_optax_vs_lstsq": diff,
+            "rel_diff_per_force": per_force,
             "first_call_s": first,
         }
         if method == "optax":
