@@ -208,7 +208,7 @@ def test_exponential_parker():
     np.testing.assert_allclose(exponential(85000.0), 6.7429e-5, rtol=1e-14)
     np.testing.assert_allclose(exponential(85000.0 + 21358.8), 6.7429e-5 / np.e, rtol=1e-14)
     np.testing.assert_allclose(jax.grad(exponential)(85000.0), -6.7429e-5 / 21358.8, rtol=1e-12)
-    # close to US76 at its anchor altitude (the fit was made there): 7e-5 relative
+    # close to US76 at its anchor altitude (the fit was made there): 7.9e-5 relative
     np.testing.assert_allclose(exponential(85000.0), us76(85000.0).rho, rtol=1e-4)
     with pytest.raises(ValueError, match="h_ft"):
         exponential(np.inf)
