@@ -1,0 +1,40 @@
+"""The README's Python examples are executed, so they stay true (issue 7)."""
+
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _python_blocks():
+    text = (ROOT / "README.md").read_text()
+    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+
+
+def test_readme_has_the_three_examples():
+    blocks = _python_blocks()
+    assert len(blocks) >= 3
+    joined = "\n".join(blocks)
+    for needle in ("trim(", "linearize(", "jax.vmap", "jax.grad"):
+        assert needle in joined
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", range(3))
+def test_readme_example_runs(index, tmp_path):
+    code = _python_blocks()[index]
+    env = dict(os.environ, JAX_ENABLE_X64="1", MPLBACKEND="Agg")
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+        timeout=1800,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.strip(), "example printed nothing"
+    # every printed number is finite
+    assert "nan" not in out.stdout.lower(), out.stdout
