@@ -14,6 +14,8 @@ def add_condition_args(p):
     p.add_argument("--altitude-ft", type=float, default=85000.0,
                    help="geometric altitude [ft] (default 85,000)")
     add_vehicle_arg(p)
+    p.add_argument("--coeffs", metavar="FILE",
+                   help="with --model fitted-com: a coefficient file from `jaxhsv fit --out`")
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 
@@ -22,7 +24,7 @@ def solve_trim(args):
     from ..analysis import trim
     from ..models.registry import get_model
 
-    model = get_model(args.model, vehicle=args.vehicle)
+    model = get_model(args.model, vehicle=args.vehicle, coeffs=getattr(args, "coeffs", None))
     if args.velocity_fps is not None:
         r = trim(model, velocity=args.velocity_fps, altitude=args.altitude_ft)
     else:

@@ -6,6 +6,7 @@ physics-based model).
 """
 
 import importlib
+import os
 
 from .base import AbstractModel
 
@@ -25,7 +26,7 @@ def _vehicle(name):
     raise ValueError(f"vehicle={name!r} is not one of {list(VEHICLE_NAMES)} (or a Vehicle)")
 
 
-def get_model(name: str, vehicle="calibrated") -> AbstractModel:
+def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
     """Build a model by name.
 
     Args:
@@ -34,6 +35,8 @@ def get_model(name: str, vehicle="calibrated") -> AbstractModel:
             ``jaxhsv.vehicle.Vehicle``; used by 'fpm' only (the COMs carry their own constants:
             'fitted-com' those of the vehicle it was fitted to, 'paper-com' and 'parker-com'
             Parker's [parker]).
+        coeffs: for 'fitted-com' only, a coefficient file (``jaxhsv fit --out``) to use instead
+            of the shipped fit.
 
     Returns:
         An ``AbstractModel``.
@@ -44,6 +47,10 @@ def get_model(name: str, vehicle="calibrated") -> AbstractModel:
     """
     if name not in MODEL_NAMES:
         raise ValueError(f"model={name!r} is not one of {list(MODEL_NAMES)}")
+    if coeffs is not None and name != "fitted-com":
+        raise ValueError(f"coeffs={coeffs!r} applies to model 'fitted-com' only, not {name!r}")
+    if coeffs is not None and not os.path.exists(coeffs):
+        raise ValueError(f"coeffs={coeffs!r}: no such file (write one with `jaxhsv fit --out`)")
     try:
         if name == "parker-com":
             from .parker import ParkerCOM
@@ -55,6 +62,6 @@ def get_model(name: str, vehicle="calibrated") -> AbstractModel:
         com = importlib.import_module("jaxhsv.models.com")
         if name == "paper-com":
             return com.paper_com()
-        return com.fitted_com()
+        return com.fitted_com(coeffs)
     except (ImportError, AttributeError, FileNotFoundError) as exc:
         raise ValueError(f"model {name!r} is not available in this installation: {exc}") from exc
