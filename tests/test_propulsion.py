@@ -557,7 +557,10 @@ def test_nominal_sanity_mach8_85kft():
     r = run([_vec()])
     assert r.regime[0] == 0
     assert 2000.0 < r.thrust[0] < 10000.0
-    assert 1.0 < r.stations.M[0, 4] < r.stations.M[0, 3] <= r.stations.M[0, 2] < r.stations.M[0, 1]
+    M = r.stations.M[0]
+    # A_d = 1: the diffuser leaves M unchanged in exact arithmetic, so allow round-off there
+    # (the inverse area-Mach Newton returns M2 to within an ulp or two).
+    assert 1.0 < M[4] < M[3] <= M[2] * (1 + 64 * np.finfo(float).eps) and M[2] < M[1]
     assert r.M_e[0] > r.stations.M[0, 4]
     assert r.p_e[0] > NOMINAL["p_inf"]  # under-expanded at the internal nozzle exit
 
