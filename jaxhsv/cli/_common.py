@@ -1,10 +1,10 @@
 """Helpers shared by the CLI sub-commands."""
 
 import json
-import os
-import tempfile
 
 import numpy as np
+
+from .._io import atomic_write_text as atomic_write_text
 
 
 def to_jsonable(obj):
@@ -23,22 +23,6 @@ def to_jsonable(obj):
 
 def print_json(obj):
     print(json.dumps(to_jsonable(obj), indent=2))
-
-
-def atomic_write_text(path, text):
-    """Write ``text`` to ``path`` atomically (temp file in the same folder, then rename)."""
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def add_vehicle_arg(parser):

@@ -31,6 +31,8 @@ import zipfile
 
 import numpy as np
 
+from .._io import atomic_write_text as atomic_write_text
+
 
 FORMAT = "jaxhsv-database"
 FORMAT_VERSION = 1
@@ -375,21 +377,3 @@ def fingerprint(obj) -> str:
     """SHA-256 of the canonical JSON of ``obj`` (used to compare provenance on resume)."""
     raw = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_json_default)
     return hashlib.sha256(raw.encode()).hexdigest()
-
-
-def atomic_write_text(path, text: str):
-    """Write ``text`` to ``path`` atomically (temp file in the same folder + ``os.replace``)."""
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Callable, Mapping
 
 import equinox as eqx
@@ -31,6 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
+from .._io import atomic_write_text as _atomic_write_text
 from .._results import Regime
 from . import _terms
 from .base import AbstractModel, Forces
@@ -61,23 +61,6 @@ TABLE1_RANGES = {
 
 US76_H_MIN = -16404.0  # ft, lower end of the US76 table (SPEC section 2)
 US76_H_MAX = 282152.0  # ft, upper end of the US76 table (SPEC section 2)
-
-
-def _atomic_write_text(path, text):
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _canonical_json(obj) -> str:

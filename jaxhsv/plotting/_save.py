@@ -1,4 +1,4 @@
-"""Atomic figure saving for the trim/linear/simulation plots."""
+"""Atomic figure saving and headless-safe pyplot import shared by every plot module."""
 
 import os
 import pathlib
@@ -23,7 +23,9 @@ def save_atomic(fig, path, dpi=130):
 def pyplot():
     import matplotlib
 
-    matplotlib.use("Agg", force=False)
+    # Headless unless the user chose a backend or has a display (keeps notebooks' inline one).
+    if not os.environ.get("DISPLAY") and not os.environ.get("MPLBACKEND"):
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt

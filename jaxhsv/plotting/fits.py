@@ -11,11 +11,11 @@ imported lazily.
 from __future__ import annotations
 
 import math
-import os
 import pathlib
-import tempfile
 
 import numpy as np
+
+from ._save import pyplot as _pyplot, save_atomic as _save_atomic
 
 
 TABLE7_AT = {
@@ -34,30 +34,6 @@ TABLE7_AT = {
 }
 ALPHA_RANGE = (-5 * math.pi / 180, 5 * math.pi / 180)  # paper Table 1
 DELTA_E_RANGE = (-10 * math.pi / 180, 10 * math.pi / 180)  # paper Table 1
-
-
-def _save_atomic(fig, path, dpi=130):
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
-def _pyplot():
-    import matplotlib
-
-    if not os.environ.get("DISPLAY") and not os.environ.get("MPLBACKEND"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _grid(model, xy, levels, at, field):

@@ -1,34 +1,8 @@
 """Mode-shape and beam-distribution figures (the paper's Figure 3 equivalent); matplotlib lazy."""
 
-import os
-import pathlib
-import tempfile
-
 import numpy as np
 
-
-def _save_atomic(fig, path, dpi=130):
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
-def _pyplot():
-    import matplotlib
-
-    if not os.environ.get("DISPLAY") and not os.environ.get("MPLBACKEND"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from ._save import pyplot as _pyplot, save_atomic as _save_atomic
 
 
 def plot_mode_shapes(modes, path, *, title=None, n_points=201):

@@ -1,24 +1,8 @@
 """Picture of the vehicle outline with panels, CG, engine and elevator (matplotlib, lazy)."""
 
-import os
-import pathlib
-import tempfile
-
 import numpy as np
 
-
-def _save_atomic(fig, path):
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=130, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+from ._save import save_atomic as _save_atomic
 
 
 def plot_vehicle(vehicle, path, delta_e=0.0):
@@ -48,17 +32,31 @@ def plot_vehicle(vehicle, path, delta_e=0.0):
         ax.plot([s[0], e[0]], [s[1], e[1]], color=colors[name], lw=2.5, label=name)
         c = 0.5 * (s + e)
         nb = np.asarray(sf["normal"])
-        ax.annotate("", xy=(c[0] - 4 * nb[0], c[1] + 4 * nb[1]), xytext=(c[0], c[1]),
-                    arrowprops=dict(arrowstyle="->", color=colors[name]))
+        ax.annotate(
+            "",
+            xy=(c[0] - 4 * nb[0], c[1] + 4 * nb[1]),
+            xytext=(c[0], c[1]),
+            arrowprops=dict(arrowstyle="->", color=colors[name]),
+        )
     # engine duct: inlet, exit plane
     ax.plot([pts[1, 0], pts[2, 0]], [pts[1, 1], pts[2, 1]], "k--", lw=1)
     ax.plot([pts[3, 0], pts[4, 0]], [pts[3, 1], pts[4, 1]], "k--", lw=1, label="inlet / exit")
     zt = float(g.z_thrust + vehicle.z_cg)
-    ax.plot([float(vehicle.L_f), float(vehicle.L_f + vehicle.L_n)], [zt, zt], "m:", lw=1.5,
-            label="thrust line")
+    ax.plot(
+        [float(vehicle.L_f), float(vehicle.L_f + vehicle.L_n)],
+        [zt, zt],
+        "m:",
+        lw=1.5,
+        label="thrust line",
+    )
     xh, zh, ce = float(vehicle.x_hinge), float(vehicle.z_hinge), float(vehicle.c_e)
-    ax.plot([xh, xh + ce * np.cos(delta_e)], [zh, zh + ce * np.sin(delta_e)], color="C4",
-            lw=3, label="elevator")
+    ax.plot(
+        [xh, xh + ce * np.cos(delta_e)],
+        [zh, zh + ce * np.sin(delta_e)],
+        color="C4",
+        lw=3,
+        label="elevator",
+    )
     ax.plot(float(vehicle.x_cg), float(vehicle.z_cg), "ko", ms=7, label="CG")
     ax.invert_yaxis()
     ax.set_aspect("equal")
