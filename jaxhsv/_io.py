@@ -5,6 +5,14 @@ import os
 import tempfile
 
 
+def make_readable(path):
+    """Give a temporary file the permissions a normal ``open(..., "w")`` would (0666 & ~umask):
+    ``tempfile.mkstemp`` creates files readable by the owner only."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
+
+
 def atomic_write_text(path, text: str):
     """Write ``text`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
     path = os.fspath(path)
@@ -16,6 +24,7 @@ def atomic_write_text(path, text: str):
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
+        make_readable(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

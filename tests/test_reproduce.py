@@ -19,7 +19,8 @@ def quick_report(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_reproduce_quick_every_section(quick_report):
+def test_reproduce_quick(quick_report):
+    """One test (not two) so pytest-xdist runs the expensive report once, not once per worker."""
     rc, out = quick_report
     res = json.loads((out / "results.json").read_text())
     assert rc == 0, {k: v.get("error") for k, v in res["sections"].items()}
@@ -36,11 +37,8 @@ def test_reproduce_quick_every_section(quick_report):
     assert "| quantity | paper | jaxhsv | difference | note |" in md
     assert (out / "report.html").exists()
 
-
-@pytest.mark.slow
-def test_reproduce_numbers(quick_report):
-    _, out = quick_report
-    sec = json.loads((out / "results.json").read_text())["sections"]
+    # the numbers the report must carry
+    sec = res["sections"]
     omega = sec["structure"]["data"]["omega"]
     for got, want in zip(omega, (19.7437, 47.7851, 94.8203)):
         assert abs(got / want - 1) < 1e-4

@@ -31,7 +31,7 @@ import zipfile
 
 import numpy as np
 
-from .._io import atomic_write_text as atomic_write_text
+from .._io import atomic_write_text as atomic_write_text, make_readable
 
 
 FORMAT = "jaxhsv-database"
@@ -150,6 +150,7 @@ class NpzStreamWriter:
             if exc_type is None:
                 with open(self._tmp, "rb+") as f:
                     os.fsync(f.fileno())
+                make_readable(self._tmp)
                 os.replace(self._tmp, self.path)
         finally:
             if os.path.exists(self._tmp):

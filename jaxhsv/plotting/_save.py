@@ -4,6 +4,8 @@ import os
 import pathlib
 import tempfile
 
+from .._io import make_readable
+
 
 def save_atomic(fig, path, dpi=130):
     """Save ``fig`` to ``path`` via a temporary file in the same folder, then rename."""
@@ -13,6 +15,7 @@ def save_atomic(fig, path, dpi=130):
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+        make_readable(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

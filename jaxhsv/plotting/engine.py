@@ -5,6 +5,8 @@ import tempfile
 
 import numpy as np
 
+from .._io import make_readable
+
 
 def plot_engine_stations(result, path, *, title=None):
     """Plot Mach number, pressures and temperatures at the engine stations and save atomically.
@@ -81,6 +83,7 @@ def plot_engine_stations(result, path, *, title=None):
     os.close(fd)
     try:
         fig.savefig(tmp, format=ext, dpi=120)
+        make_readable(tmp)
         os.replace(tmp, path)
     finally:
         plt.close(fig)

@@ -190,18 +190,22 @@ def step_aero(ctx):
     T = np.asarray(d6["T"])
     dt = np.asarray(d6["dtau1_deg"])
     ok = np.isfinite(T)
-    slope = float(np.polyfit(dt[ok], T[ok], 1)[0]) if ok.sum() > 2 else float("nan")
+    neg, pos = ok & (dt <= 0), ok & (dt >= 0)
+    slope_neg = float(np.polyfit(dt[neg], T[neg], 1)[0]) if neg.sum() > 2 else float("nan")
+    slope_pos = float(np.polyfit(dt[pos], T[pos], 1)[0]) if pos.sum() > 2 else float("nan")
     rows = [
         {"quantity": f"viscous share of drag at alpha = {a[i0]:.2f} deg", "paper": "large",
          "jaxhsv": f"{visc_share:.0%}", "note": "Figure 5: 'viscous drag is large'"},
         {"quantity": "flexible effect on lift / drag (Table 7 eta, Table 1 eta_dot maxima)",
          "paper": "small", "jaxhsv": f"{flex_L:.1%} / {flex_D:.1%}",
          "note": "Figures 4-5: 'flexible effects are relatively small'"},
-        {"quantity": "dT/d(Delta tau_1) [lbf/ft per deg]", "paper": "< 0 (Figure 6)",
-         "jaxhsv": slope,
-         "note": "SPEC 1 sign: Delta tau_1 adds to the forebody incidence. A negative "
-         "(nose-up) forebody deflection, as at the paper's trim, lowers the capture and the "
-         "thrust; see docs/propulsion.md on the sign of the paper's Figure 6."},
+        {"quantity": "dT/d(Delta tau_1) [lbf/ft per deg], Delta tau_1 < 0 / > 0",
+         "paper": "< 0 (Figure 6)",
+         "jaxhsv": f"{slope_neg:+.4g} / {slope_pos:+.4g}",
+         "note": "Only partly reproduced. SPEC 1 sign: Delta tau_1 adds to the forebody "
+         "incidence; thrust rises with it up to about +0.4 deg (more capture) and falls beyond. "
+         "A nose-up deflection (Delta tau_1 < 0, the paper's trim side) lowers the thrust; see "
+         "docs/model.md and docs/propulsion.md on the sign of the paper's Figure 6."},
     ]
     return {
         "title": "Aerodynamics and thrust: Figures 4, 5, 6",
@@ -215,7 +219,8 @@ def step_aero(ctx):
         ],
         "data": {"figure4_5": d45, "figure6": d6, "viscous_drag_share": visc_share,
                  "flexible_lift_change": flex_L, "flexible_drag_change": flex_D,
-                 "thrust_slope_per_deg": slope},
+                 "thrust_slope_per_deg": {"negative_dtau1": slope_neg,
+                                          "positive_dtau1": slope_pos}},
     }
 
 
@@ -274,8 +279,9 @@ def step_fit(ctx):
     }
 
 
-def _trim_rows(name, tr, note):
+def _trim_rows(name, tr, note, eta_note=None):
     conv = bool(np.asarray(tr.converged))
+    eta_note = note if eta_note is None else eta_note
     rows = [
         {"quantity": f"{name}: alpha [deg]", "paper": TABLE7["alpha_deg"],
          "jaxhsv": _rad2deg(tr.alpha), "note": note},
@@ -287,7 +293,7 @@ def _trim_rows(name, tr, note):
     eta = np.asarray(tr.eta)
     for i in range(min(3, eta.shape[-1])):
         rows.append({"quantity": f"{name}: eta_{i + 1} [ft slug^0.5]", "paper": TABLE7["eta"][i],
-                     "jaxhsv": float(eta[i]), "note": note})
+                     "jaxhsv": float(eta[i]), "note": eta_note})
     if not conv:
         for r in rows:
             r["note"] = "NOT CONVERGED: " + tr.message()
@@ -322,7 +328,10 @@ def step_trim(ctx):
     ctx.cache["trim_fpm"] = tr_fpm
     note_fpm = ("calibrated (scripts/calibrate_trim.py)" if calib and ctx.vehicle_name ==
                 "calibrated" else "predicted")
-    rows = _trim_rows("FPM", tr_fpm, note_fpm)
+    rows = _trim_rows(
+        "FPM", tr_fpm, note_fpm,
+        eta_note="predicted (eta is not reached by the calibration; docs/analysis.md)",
+    )
     data = {"fpm": _trim_dict(tr_fpm)}
     cs = ctx.cache.get("fitted_coeffs")
     if cs is not None:
