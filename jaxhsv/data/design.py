@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .. import units
+from .. import _paper, units
 from ..models._terms import VARIABLES
 
 
@@ -47,17 +47,9 @@ DEFAULT_FIXED = {
 
 # Paper Table 1 (alpha, delta_e converted to rad); altitude range is ours (Table 1 has none).
 TABLE1 = {
-    "V": (7500.0, 11000.0),
+    "V": _paper.TABLE1["V"],
     "h": (70000.0, 100000.0),  # ours: brackets the paper's 85,000 ft trim
-    "alpha": (-5.0 * units.DEG, 5.0 * units.DEG),
-    "delta_e": (-10.0 * units.DEG, 10.0 * units.DEG),
-    "phi": (0.05, 1.5),
-    "eta1": (-0.3, 0.4),
-    "eta2": (-0.03, 0.04),
-    "eta3": (-0.003, 0.004),
-    "eta_dot1": (-3.0, 4.0),
-    "eta_dot2": (-0.3, 0.4),
-    "eta_dot3": (-0.03, 0.04),
+    **{k: v for k, v in _paper.TABLE1.items() if k != "V"},
 }
 
 _PRIMES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53)

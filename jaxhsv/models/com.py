@@ -29,7 +29,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .. import units
+from .. import _paper, units
 from .._io import atomic_write_text as _atomic_write_text
 from .._results import Regime
 from . import _terms
@@ -46,18 +46,7 @@ PAPER_OMEGA = (19.7437, 47.7851, 94.8203)  # rad/s, paper eq. 27
 LIT_ZETA = (0.02, 0.02, 0.02)  # structural damping ratio [lit], SPEC section 5
 
 # Table 1 of the paper: the ranges the curve fits were made over (internal units: rad).
-TABLE1_RANGES = {
-    "V": (7500.0, 11000.0),  # ft/s
-    "alpha": (-5.0 * units.DEG, 5.0 * units.DEG),
-    "delta_e": (-10.0 * units.DEG, 10.0 * units.DEG),
-    "phi": (0.05, 1.5),
-    "eta1": (-0.3, 0.4),
-    "eta2": (-0.03, 0.04),
-    "eta3": (-0.003, 0.004),
-    "eta_dot1": (-3.0, 4.0),
-    "eta_dot2": (-0.3, 0.4),
-    "eta_dot3": (-0.03, 0.04),
-}
+TABLE1_RANGES = dict(_paper.TABLE1)
 
 US76_H_MIN = -16404.0  # ft, lower end of the US76 table (SPEC section 2)
 US76_H_MAX = 282152.0  # ft, upper end of the US76 table (SPEC section 2)

@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import units
+from .. import _paper, units
 from .._results import INVALID, Regime
 from .._safe import double_where
 from .._validate import check_finite, check_range, check_shape, is_concrete
@@ -48,12 +48,9 @@ SURFACE_NAMES = ("upper", "forebody", "nacelle", "aftbody", "elevator")
 #: Paper Table 1 ranges (the fitted COM's domain): variable -> (lo, hi) in SI-free units
 #: (V ft/s, angles rad). Outside them a point gets the warning flag OUT_OF_TABLE1_RANGE.
 TABLE1 = {
-    "V": (7500.0, 11000.0),
-    "alpha": (-5.0 * units.DEG, 5.0 * units.DEG),
-    "delta_e": (-10.0 * units.DEG, 10.0 * units.DEG),
-    "phi": (0.05, 1.5),
-    "eta": ((-0.3, -0.03, -0.003), (0.4, 0.04, 0.004)),
-    "eta_dot": ((-3.0, -0.3, -0.03), (4.0, 0.4, 0.04)),
+    **{k: _paper.TABLE1[k] for k in ("V", "alpha", "delta_e", "phi")},
+    "eta": tuple(tuple(_paper.TABLE1[f"eta{i}"][j] for i in (1, 2, 3)) for j in (0, 1)),
+    "eta_dot": tuple(tuple(_paper.TABLE1[f"eta_dot{i}"][j] for i in (1, 2, 3)) for j in (0, 1)),
 }
 
 ENGINE_KEYS = ("mdot", "capture_height", "thrust", "p_e", "T_e", "M_e", "V_e", "rho_e", "A_e",
