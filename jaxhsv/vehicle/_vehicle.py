@@ -475,6 +475,17 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
 
     Returns:
         `Vehicle`. Calibration is not validation: see SPEC section 11.
+
+    Achieved (shipped files; scripts/calibrate_beam.py and scripts/calibrate_trim.py):
+        - beam: omega = 19.743700, 47.785100, 94.820300 rad/s against eq. 27, relative errors
+          -3.6e-11, +1.5e-11, +3.0e-11 (log-Legendre P2/P4 mass and EI shapes, n_basis 24);
+        - trim at Mach 8, 85,000 ft: alpha 0.57582 deg, delta_e 7.99707 deg, phi 0.519139
+          against Table 7's 0.5758, 7.9968, 0.51914 (errors +0.003 %, +0.003 %, -0.0001 %),
+          with m 319.59 slug/ft, x_cg 59.200 ft, z_cg 1.0005 ft, c_e 16.241 ft, x_hinge
+          84.368 ft, eta_c 0.6593, T_wall 1743.0 degR;
+        - NOT reached: eta = (0.3765, -0.0999, 0.0174) against Table 7's (-0.15266, -0.013716,
+          -0.0019934); Delta tau_1, Delta tau_2 at the Table 7 eta are +0.062, -0.046 deg
+          against -2.3835, +0.7047 deg (docs/structure.md, docs/analysis.md).
     """
     from ..structure import calibrated_beam
 
