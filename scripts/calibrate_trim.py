@@ -55,11 +55,13 @@ import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
+from jaxhsv import _paper  # noqa: E402
+
 
 DEG = np.pi / 180
-MACH, ALT = 8.0, 85000.0
-# paper Table 7
-TARGET = np.array([0.5758 * DEG, 7.9968 * DEG, 0.51914, -0.15266, -0.013716, -0.0019934])
+T7 = _paper.TABLE7  # paper Table 7
+MACH, ALT = T7["mach"], T7["h"]
+TARGET = np.array([T7["alpha_deg"] * DEG, T7["delta_e_deg"] * DEG, T7["phi"], *T7["eta"]])
 TOL = np.array([0.01, 0.01, 0.01, 0.05, 0.05, 0.05])
 NAMES = ["alpha", "delta_e", "phi", "eta1", "eta2", "eta3"]
 

@@ -16,17 +16,11 @@ import math
 
 import numpy as np
 
+from .. import _paper
 from ..models.com import PAPER_FITTING_ERRORS, CoefficientSet, paper_coefficients
 
 
-TABLE7 = {
-    "mach": 8.0,
-    "h": 85000.0,
-    "alpha_deg": 0.5758,
-    "delta_e_deg": 7.9968,
-    "phi": 0.51914,
-    "eta": (-0.15266, -0.013716, -0.0019934),
-}
+TABLE7 = dict(_paper.TABLE7)  # paper Table 7 (Mach 8, 85,000 ft; angles in deg)
 
 
 def compare(fitted: CoefficientSet, reference: CoefficientSet | None = None) -> dict:

@@ -42,7 +42,7 @@ PARKER_C_REF = 17.0  # ft, mean aerodynamic chord [parker]
 PARKER_Z_T = 8.36  # ft, thrust moment arm [parker]
 PARKER_MASS = 300.0  # slug/ft [parker]
 PARKER_IYY = 5.0e5  # slug*ft^2/ft [parker]
-PAPER_OMEGA = (19.7437, 47.7851, 94.8203)  # rad/s, paper eq. 27
+PAPER_OMEGA = _paper.OMEGA  # rad/s, paper eq. 27
 LIT_ZETA = (0.02, 0.02, 0.02)  # structural damping ratio [lit], SPEC section 5
 
 # Table 1 of the paper: the ranges the curve fits were made over (internal units: rad).
@@ -427,89 +427,11 @@ class CurveFitModel(AbstractModel):
 # Built-in coefficient sets
 # ---------------------------------------------------------------------------------------------
 
-_PAPER_TABLES = {
-    # Table 2: lift
-    "C_L": {
-        "Ma": -0.00578253,
-        "alpha": 5.84425,
-        "delta_e": 0.755975,
-        "eta1": -0.0522466,
-        "eta3": -0.0954033,
-        "eta_dot2": -0.00413381,
-        "1": 0.0621356,
-    },
-    # Table 3: drag
-    "C_D": {
-        "Ma": 0.0201306,
-        "alpha": 0.203794,
-        "delta_e": 0.0325529,
-        "eta1": 0.0025028,
-        "eta3": 0.00496105,
-        "Ma*alpha": -0.0241477,
-        "Ma*delta_e": -0.00383177,
-        "alpha*delta_e": 1.98468,
-        "alpha^2": 7.72588,
-        "delta_e^2": 0.945984,
-        "1": -0.109122,
-    },
-    # Table 4: thrust (as printed; not self-consistent, see paper_coefficients docstring)
-    "C_T": {
-        "Ma": 0.0059,
-        "alpha": -0.4255,
-        "phi": -0.7297,
-        "alpha^3*phi": 0.0081,
-        "alpha^2*phi": 0.01,
-        "alpha*phi": 0.0157,
-        "Ma*phi": -126.8976,
-        "eta1": 132.3165,
-        "eta2": -9.3163,
-        "eta3": 0.1239,
-        "1": -0.0429,
-    },
-    # Table 5: pitching moment
-    "C_M": {
-        "Ma": 0.52405,
-        "alpha": 31.7904,
-        "delta_e": -25.1464,
-        "eta1": -0.325935,
-        "eta_dot2": -0.116657,
-        "eta_dot3": -0.0868456,
-        "1": -0.887385,
-    },
-    # Table 6: generalised forces
-    "C_N1": {
-        "Ma": -0.0003,
-        "alpha": -0.4515,
-        "delta_e": -0.1517,
-        "eta1": 0.0042,
-        "eta2": 0.001,
-        "eta3": 0.0087,
-        "1": -0.0027,
-    },
-    "C_N2": {
-        "Ma": -0.0006,
-        "alpha": -0.1236,
-        "delta_e": -0.0869,  # first of the two printed C_N2^{delta_e} rows (see errata)
-        "eta1": 0.0009,
-        "eta2": -0.0012,
-        "eta3": 0.0021,
-        "1": 0.0015,
-    },
-    "C_N3": {
-        "Ma": 0.0005,
-        "alpha": -0.1365,
-        "delta_e": -0.0527,
-        "eta1": 0.0009,
-        "eta2": 0.0003,
-        "eta3": 0.002,
-        "1": -0.0044,
-    },
-}
+# Tables 2-6 as printed (jaxhsv._paper); the errata are in paper_coefficients' docstring.
+_PAPER_TABLES = {f: dict(tv) for f, tv in _paper.TABLES_2_6.items()}
 
 # The fitting errors the paper quotes (section 3.3), in the order L, D, T, M, N1, N2, N3.
-PAPER_FITTING_ERRORS = dict(
-    zip(_terms.FORCES, (0.0672, 0.009, 0.232, 0.0057, 0.0066, 0.0029, 0.0021))
-)
+PAPER_FITTING_ERRORS = {f: _paper.FITTING_ERRORS[f] for f in _terms.FORCES}
 
 
 def paper_coefficients() -> CoefficientSet:
@@ -550,7 +472,7 @@ def paper_coefficients() -> CoefficientSet:
             "Table 4 (thrust) not self-consistent: C_T ~ -547 at the Table 7 trim",
             "S, c_ref, z_T, m, I_yy not given by the paper ([parker] values used by paper_com)",
         ],
-        "dropped_rows": {"C_N2^{delta_c}": -0.0926, "C_N2^{delta_e} (second)": -0.0864},
+        "dropped_rows": dict(_paper.TABLE6_DROPPED),
         "fit_ranges": "paper Table 1",
     }
     return CoefficientSet.from_dict(

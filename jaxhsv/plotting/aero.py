@@ -9,14 +9,16 @@ import pathlib
 
 import numpy as np
 
+from .. import _paper
 from .vehicle import _save_atomic
 
 
 # Frozen condition: paper Table 7 (Mach 8, 85,000 ft) [paper].
-MACH, ALT_FT = 8.0, 85000.0
-DELTA_E_DEG, PHI = 7.9968, 0.51914
-ETA_T7 = (-0.15266, -0.013716, -0.0019934)
-ETA_DOT_FLEX = (4.0, 0.4, 0.04)  # upper ends of Table 1 [paper], to make the unsteady part visible
+MACH, ALT_FT = _paper.TABLE7["mach"], _paper.TABLE7["h"]
+DELTA_E_DEG, PHI = _paper.TABLE7["delta_e_deg"], _paper.TABLE7["phi"]
+ETA_T7 = _paper.TABLE7["eta"]
+# upper ends of Table 1 [paper], to make the unsteady part visible
+ETA_DOT_FLEX = tuple(_paper.TABLE1[f"eta_dot{i}"][1] for i in (1, 2, 3))
 
 
 def _sweep(vehicle, alphas, eta, eta_dot, **opts):
@@ -122,7 +124,7 @@ def figure6_data(vehicle, dtau1_deg=None):
     V = MACH * float(us76(ALT_FT).a)
 
     def one(eta):
-        f = model.forces(V, ALT_FT, 0.5758 * DEG, 0.0, eta, jnp.zeros(3), DELTA_E_DEG * DEG, PHI)
+        f = model.forces(V, ALT_FT, _paper.TABLE7["alpha_deg"] * DEG, 0.0, eta, jnp.zeros(3), DELTA_E_DEG * DEG, PHI)
         return f.T, f.extras["engine_mdot"], f.extras["dtau2"], f.regime
 
     T, mdot, dt2, reg = jax.jit(jax.vmap(one))(jnp.asarray(etas))

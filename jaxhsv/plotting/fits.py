@@ -15,25 +15,24 @@ import pathlib
 
 import numpy as np
 
+from .. import _paper
 from ._save import pyplot as _pyplot, save_atomic as _save_atomic
 
 
-TABLE7_AT = {
-    "h": 85000.0,
-    "Ma": 8.0,
-    "alpha": 0.5758 * math.pi / 180,
-    "delta_e": 7.9968 * math.pi / 180,
-    "phi": 0.51914,
-    "eta1": -0.15266,
-    "eta2": -0.013716,
-    "eta3": -0.0019934,
+TABLE7_AT = {  # paper Table 7, angles in rad
+    "h": _paper.TABLE7["h"],
+    "Ma": _paper.TABLE7["mach"],
+    "alpha": _paper.TABLE7["alpha_deg"] * math.pi / 180,
+    "delta_e": _paper.TABLE7["delta_e_deg"] * math.pi / 180,
+    "phi": _paper.TABLE7["phi"],
+    **{f"eta{i + 1}": e for i, e in enumerate(_paper.TABLE7["eta"])},
     "eta_dot1": 0.0,
     "eta_dot2": 0.0,
     "eta_dot3": 0.0,
     "Q": 0.0,
 }
-ALPHA_RANGE = (-5 * math.pi / 180, 5 * math.pi / 180)  # paper Table 1
-DELTA_E_RANGE = (-10 * math.pi / 180, 10 * math.pi / 180)  # paper Table 1
+ALPHA_RANGE = _paper.TABLE1["alpha"]  # paper Table 1
+DELTA_E_RANGE = _paper.TABLE1["delta_e"]  # paper Table 1
 
 
 def _grid(model, xy, levels, at, field):

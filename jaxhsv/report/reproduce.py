@@ -17,39 +17,17 @@ import traceback
 
 import numpy as np
 
+from .. import _paper
 from ._markdown import Report
 
 
-# Paper values (the paper in shared/paper/): eq. 27, section 3.1, Table 7, section 3.3.
-PAPER_OMEGA = (19.7437, 47.7851, 94.8203)  # rad/s, eq. 27
-PAPER_DELTA_TAU_DEG = (-2.3835, 0.7047)  # deg, section 3.1 at the Table 7 eta
-TABLE7 = {
-    "mach": 8.0,
-    "h": 85000.0,
-    "alpha_deg": 0.5758,
-    "delta_e_deg": 7.9968,
-    "phi": 0.51914,
-    "eta": (-0.15266, -0.013716, -0.0019934),
-}
-PAPER_FIT_ERRORS = {  # section 3.3, in the order L, D, T, M, N1, N2, N3
-    "C_L": 0.0672,
-    "C_D": 0.009,
-    "C_T": 0.232,
-    "C_M": 0.0057,
-    "C_N1": 0.0066,
-    "C_N2": 0.0029,
-    "C_N3": 0.0021,
-}
-# Parker et al. (2007) COM check values (issue 5; SPEC 9).
-PARKER = {
-    "h": 85000.0,
-    "V": 7702.0808,
-    "alpha_deg": 1.6443,
-    "delta_e_deg": 12.539,
-    "phi": 0.26807,
-    "sp_poles": (1.69, -1.76),
-    "gamma_zero": 3.5,
-}
+# Paper values (the paper in shared/paper/), one copy in jaxhsv._paper: eq. 27, section 3.1,
+# Table 7, section 3.3; and Parker et al. (2007) COM check values (issue 5; SPEC 9).
+PAPER_OMEGA = _paper.OMEGA  # rad/s, eq. 27
+PAPER_DELTA_TAU_DEG = _paper.DELTA_TAU_DEG  # deg, section 3.1 at the Table 7 eta
+TABLE7 = dict(_paper.TABLE7)
+PAPER_FIT_ERRORS = dict(_paper.FITTING_ERRORS)  # section 3.3, in the order L, D, T, M, N1..N3
+PARKER = dict(_paper.PARKER)
 FIT_MACH = (7.7, 9.0)  # ours: the database around the Table 7 condition (scripts/fit_com.py)
 FIT_ALTITUDE = (80000.0, 90000.0)
 

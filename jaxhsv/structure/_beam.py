@@ -7,7 +7,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from jaxhsv import _validate
+from jaxhsv import _paper, _validate
 
 from ._basis import free_free_roots, gauss_legendre_01, legendre_jax
 
@@ -18,11 +18,11 @@ M_TOTAL_PARKER = 300.0
 #: Body length [ft] [lit] (SPEC §4).
 L_LIT = 100.0
 #: Paper's first three elastic frequencies [rad/s] [paper] (eq. 27).
-OMEGA_PAPER = (19.7437, 47.7851, 94.8203)
+OMEGA_PAPER = _paper.OMEGA
 #: Paper's trim modal coordinates [ft slug^1/2] [paper] (Table 7).
-ETA_TABLE7 = (-0.15266, -0.013716, -0.0019934)
+ETA_TABLE7 = _paper.TABLE7["eta"]
 #: Paper's flexible rotations at the Table 7 trim [deg] [paper] (§3.1).
-DELTA_TAU_PAPER_DEG = (-2.3835, 0.7047)
+DELTA_TAU_PAPER_DEG = _paper.DELTA_TAU_DEG
 
 MAX_BASIS = 40  # beyond this the elastic basis needs more than float64 offers (ours, tested to 30)
 
