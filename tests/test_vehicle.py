@@ -147,6 +147,8 @@ def test_apply_overrides_and_json(tmp_path, veh):
                              "provenance": {"by": "test"}}))
     v3 = calibrated_vehicle(path=str(p))
     assert float(v3.eta_c) == pytest.approx(0.8) and float(v3.T_wall) == 2200.0
+    with pytest.raises(FileNotFoundError, match="path="):  # an explicit path is never skipped
+        calibrated_vehicle(path=str(tmp_path / "missing.json"))
 
 
 def test_dtype_follows_default(veh):

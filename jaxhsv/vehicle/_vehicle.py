@@ -471,10 +471,14 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
 
     Args:
         options: static `Options`.
-        path: alternative JSON file (default the committed one).
+        path: alternative JSON file (default the committed one). An explicit path must exist.
 
     Returns:
         `Vehicle`. Calibration is not validation: see SPEC section 11.
+
+    Raises:
+        FileNotFoundError: ``path`` is given and no such file exists (without ``path``, a missing
+            committed file means no trim overrides: the beam-calibrated literature vehicle).
 
     Achieved (shipped files; scripts/calibrate_beam.py and scripts/calibrate_trim.py):
         - beam: omega = 19.743700, 47.785100, 94.820300 rad/s against eq. 27, relative errors
@@ -489,6 +493,11 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
     """
     from ..structure import calibrated_beam
 
+    if path is not None and not os.path.isfile(path):
+        raise FileNotFoundError(
+            f"calibrated_vehicle: path={path!r} is not a file (expected the JSON written by "
+            "scripts/calibrate_trim.py; leave path=None for the committed one)"
+        )
     veh = make_vehicle(calibrated_beam(), options)
     path = _CALIBRATED_JSON if path is None else path
     if os.path.exists(path):
