@@ -237,15 +237,34 @@ def test_total_pressure_never_rises_entropy_rises(grid):
     M, th, g, frac, r = grid
     p0 = np.asarray(r.p0_ratio)
     # round-off: p0 = exp((gamma ln rho - ln p)/(gamma-1)) amplifies eps by 1/(gamma-1) <= 10
-    print("max p0 - 1:", (p0 - 1).max())
     assert np.all(p0 <= 1.0 + 1e-14)
     # s2 - s1 = cp ln(T2/T1) - R ln(p2/p1) >= 0, i.e. gamma/(gamma-1) ln T - ln p >= 0, and it
     # equals -R ln(p02/p01)
     ds = g / (g - 1) * np.log(np.asarray(r.T_ratio)) - np.log(np.asarray(r.p_ratio))
     assert np.all(ds >= -1e-13)
     np.testing.assert_allclose(ds, -np.log(p0), atol=1e-12)
-    assert np.all(np.asarray(r.p_ratio) >= 1.0) and np.all(np.asarray(r.M2) > 1.0 - 1e-12) | True
+    assert np.all(np.asarray(r.p_ratio) >= 1.0)
     assert np.all(np.asarray(r.rho_ratio) < (g + 1) / (g - 1))
+
+
+def test_weak_branch_supersonic_up_to_the_sonic_wave_angle(grid):
+    # The weak branch is supersonic behind the shock only up to the sonic wave angle beta_s, which
+    # lies just below beta* (theta_max); between beta_s and beta* the weak branch has M2 < 1.
+    # beta_s in closed form (the M2 = 1 root of the oblique-shock relations, a quadratic in
+    # sin^2 beta), computed here independently of jaxhsv.gas and checked just below:
+    M, th, g, frac, r = grid
+    s2 = ((g + 1) / 4 * M**2 - (3 - g) / 4
+          + np.sqrt((g + 1) * ((g + 1) / 16 * M**4 + (g - 3) / 8 * M**2 + (g + 9) / 16))) / (g * M**2)
+    beta_s = np.arcsin(np.sqrt(s2))
+    # the closed form is the sonic point: normal-shock relations at beta_s give M2 = 1
+    mn1 = M * np.sin(beta_s)
+    mn2 = np.sqrt((1 + (g - 1) / 2 * mn1**2) / (g * mn1**2 - (g - 1) / 2))
+    th_s = np.asarray(gas.deflection_from_wave_angle(M, beta_s, gamma=jnp.asarray(g)))
+    np.testing.assert_allclose(mn2 / np.sin(beta_s - th_s), 1.0, atol=1e-12)
+    beta, M2 = np.asarray(r.beta), np.asarray(r.M2)
+    below, above = beta < beta_s - 1e-9, beta > beta_s + 1e-9
+    assert below.sum() > 2000 and above.sum() > 100  # both sides are exercised by the grid
+    assert np.all(M2[below] > 1.0) and np.all(M2[above] < 1.0)
 
 
 # ------------------------------------------------------------------------- gradients
