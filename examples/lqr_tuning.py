@@ -11,6 +11,8 @@ rollouts (optax). Runs in well under a minute on Parker's rigid COM:
    (trapezoid on the saved grid).
 4. Tune K by Adam on that cost, K = K_lqr * (1 + theta) elementwise (theta = 0 initially, so
    the step sizes are relative), gradients by reverse mode through diffrax.
+5. Evaluate both gains on a held-out batch of initial states (another seed) that the tuning
+   never saw, so the reported improvement is not just the training cost going down.
 """
 
 import argparse
@@ -52,6 +54,8 @@ def main(argv=None):
     p.add_argument("--dt", type=float, default=0.02, help="step [s]")
     p.add_argument("--steps", type=int, default=30, help="Adam steps")
     p.add_argument("--lr", type=float, default=0.05, help="Adam learning rate")
+    p.add_argument("--holdout", type=int, default=32,
+                   help="held-out initial conditions for the final evaluation")
     args = p.parse_args(argv)
 
     model = get_model(args.model)
@@ -66,11 +70,11 @@ def main(argv=None):
     print("open-loop poles:", np.round(np.linalg.eigvals(A), 4))
     print("LQR closed-loop poles:", np.round(cl, 4))
 
-    rng = np.random.default_rng(0)
     n_x = A.shape[0]
     scale = np.zeros(n_x)
     scale[:5] = [10.0, 0.3 * np.pi / 180, 0.0, 0.0, 50.0]
-    dx0 = jnp.asarray(rng.normal(size=(args.batch, n_x)) * scale)
+    dx0 = jnp.asarray(np.random.default_rng(0).normal(size=(args.batch, n_x)) * scale)
+    dx_held = jnp.asarray(np.random.default_rng(1).normal(size=(args.holdout, n_x)) * scale)
     Qj, Rj, Kj = jnp.asarray(Q), jnp.asarray(R), jnp.asarray(K_lqr)
     n_save = int(round(args.duration / args.dt)) + 1
 
@@ -85,11 +89,12 @@ def main(argv=None):
         c = jnp.trapezoid(run, sol.ts)
         return jnp.where(sol.result == 0, c, jnp.inf), sol.result
 
-    def batch_cost(theta):
-        c, codes = jax.vmap(lambda d: rollout_cost(theta, d))(dx0)
+    def batch_cost(theta, dxs=dx0):
+        c, codes = jax.vmap(lambda d: rollout_cost(theta, d))(dxs)
         return jnp.mean(c), codes
 
     vg = jax.jit(jax.value_and_grad(batch_cost, has_aux=True))
+    held = jax.jit(lambda theta: batch_cost(theta, dx_held)[0])
     theta = jnp.zeros_like(Kj)
     opt = optax.adam(args.lr)
     state = opt.init(theta)
@@ -113,7 +118,11 @@ def main(argv=None):
           "lower)")
     print("relative gain changes (K_tuned/K_lqr - 1), largest:",
           f"{float(np.max(np.abs(np.asarray(best[1])))):.3g}")
-    return {"cost_lqr": float(c0), "cost_tuned": best[0], "K_lqr": K_lqr, "K_tuned": K_tuned}
+    h0, h1 = float(held(jnp.zeros_like(Kj))), float(held(best[1]))
+    print(f"held-out ({args.holdout} other initial states): LQR {h0:.6g}, tuned {h1:.6g}  "
+          f"({100 * (1 - h1 / h0):.2f} % lower)")
+    return {"cost_lqr": float(c0), "cost_tuned": best[0], "K_lqr": K_lqr, "K_tuned": K_tuned,
+            "A": A, "B": B, "heldout_cost_lqr": h0, "heldout_cost_tuned": h1}
 
 
 if __name__ == "__main__":

@@ -1,10 +1,14 @@
-"""examples/lqr_tuning.py runs (small setting) and gradient descent does not make it worse."""
+"""examples/lqr_tuning.py (small setting): the LQR gain stabilises the linearisation and gradient
+tuning lowers the cost on initial states it was not trained on."""
 
 import importlib.util
 import pathlib
 
 import numpy as np
 import pytest
+
+from jaxhsv.analysis import linearize, trim
+from jaxhsv.models.parker import ParkerCOM
 
 
 @pytest.mark.slow
@@ -14,9 +18,20 @@ def test_lqr_tuning_example_small():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     out = mod.main(["--batch", "3", "--duration", "2", "--dt", "0.05", "--steps", "3",
-                    "--lr", "0.02"])
-    assert np.isfinite(out["cost_lqr"]) and out["cost_lqr"] > 0
-    assert out["cost_tuned"] <= out["cost_lqr"]
+                    "--lr", "0.02", "--holdout", "8"])
     assert out["K_lqr"].shape == (2, 5)
-    # the LQR gain stabilises the linearisation (checked independently of the example)
-    assert not np.allclose(out["K_lqr"], 0)
+
+    # The closed loop of the linearisation, rebuilt here from the library rather than taken from
+    # the example: both gains stabilise it (open loop: short period at +1.69 rad/s).
+    ss = linearize(ParkerCOM(), trim(ParkerCOM(), velocity=7702.0808, altitude=85000.0))
+    A, B = np.asarray(ss.A), np.asarray(ss.B)
+    np.testing.assert_allclose(out["A"], A, rtol=1e-12, atol=1e-12)
+    assert np.max(np.linalg.eigvals(A).real) > 1.0
+    for K in (out["K_lqr"], out["K_tuned"]):
+        assert np.max(np.linalg.eigvals(A - B @ K).real) < -0.05
+
+    # Tuning lowers the cost on the held-out batch (measured: 12.99 -> 10.47, 19.4 % lower with
+    # these settings; assert at least 10 %), not only on the 3 training rollouts (28.4 % lower).
+    assert np.isfinite(out["heldout_cost_lqr"]) and out["heldout_cost_lqr"] > 0
+    assert out["heldout_cost_tuned"] < 0.9 * out["heldout_cost_lqr"]
+    assert out["cost_tuned"] < 0.8 * out["cost_lqr"]
