@@ -25,7 +25,7 @@ V0, H0 = 7702.0808, 85000.0
 def setup():
     m = ParkerCOM()
     r = trim(m, velocity=V0, altitude=H0)
-    return m, r, linearize(m, r)
+    return m, r, linearize(m, r, check=True)
 
 
 def test_short_period_poles(setup):
@@ -33,8 +33,9 @@ def test_short_period_poles(setup):
     _, _, ss = setup
     p = poles(ss)
     real = np.sort(p[np.abs(p.imag) < 1e-9].real)
-    assert np.min(np.abs(real - 1.69)) < 0.01
-    assert np.min(np.abs(real + 1.76)) < 0.01
+    # published to two decimals: agree to half a unit in the last digit
+    assert np.min(np.abs(real - 1.69)) < 5e-3
+    assert np.min(np.abs(real + 1.76)) < 5e-3
 
 
 def test_rhp_zero_flight_path_and_altitude(setup):
@@ -84,7 +85,10 @@ def test_classify_modes(setup):
     modes = {md.name: md for md in classify_modes(ss)}
     assert set(modes) == {"short_period", "phugoid", "altitude"}
     sp = modes["short_period"]
-    assert sorted(e.real for e in sp.eigenvalues) == pytest.approx([-1.7636, 1.6940], abs=2e-3)
+    # Parker et al. (2007) publish the short period as +1.69 and -1.76 rad/s (two decimals; issue
+    # 5, SPEC section 9): agreement to half a unit in the last published digit.
+    assert sorted(e.real for e in sp.eigenvalues) == pytest.approx([-1.76, 1.69], abs=5e-3)
+    assert all(abs(e.imag) < 1e-9 for e in sp.eigenvalues)  # a real pair, not an oscillation
     assert not sp.stable and {s for s, _ in sp.dominant_states} == {"alpha", "Q"}
     ph = modes["phugoid"]
     assert abs(ph.eigenvalues[0].imag) > 0 and ph.frequency < 0.1
@@ -109,3 +113,13 @@ def test_bad_inputs(setup):
     bad = trim(m, velocity=V0, altitude=30000.0)
     with pytest.raises(ValueError, match="did not converge"):
         linearize(m, bad)
+
+
+def test_fd_check_is_opt_in(setup):
+    """Without check=True no finite-difference program runs and the field says so (NaN);
+    A and B are the same either way."""
+    m, r, ss = setup
+    plain = linearize(m, r)
+    assert np.isnan(float(plain.fd_max_rel_diff))
+    np.testing.assert_array_equal(np.asarray(plain.A), np.asarray(ss.A))
+    np.testing.assert_array_equal(np.asarray(plain.B), np.asarray(ss.B))
