@@ -5,7 +5,10 @@ import json
 import numpy as np
 import pytest
 
+from jaxhsv.analysis import trim
 from jaxhsv.cli import main
+from jaxhsv.dynamics import doublet_input, simulate
+from jaxhsv.models.parker import ParkerCOM
 
 
 ARGS = ["--model", "parker-com", "--velocity-fps", "7702.0808", "--altitude-ft", "85000"]
@@ -51,9 +54,24 @@ def test_simulate_writes_csv_and_figure(capsys, tmp_path):
     assert rc == 0 and d["result"] == 0 and d["t_exit"] is None
     data = np.loadtxt(csv, delimiter=",", skiprows=2)
     assert data.shape == (101, 8)
+    assert csv.read_text().splitlines()[1] == "t,V,alpha,Q,theta,h,delta_e,phi"
     de = np.degrees(data[:, 6] - data[0, 6])
     assert de.max() == pytest.approx(0.1, rel=1e-6) and de.min() == pytest.approx(-0.1, rel=1e-6)
     assert fig.stat().st_size > 1000
+
+    # The CSV is the library's rollout: the same trim and doublet through simulate() in-process
+    # give the same states at the same times (to the CSV's 12 significant digits).
+    m = ParkerCOM()
+    r = trim(m, velocity=7702.0808, altitude=85000.0)
+    u = lambda t: doublet_input(t, t_on=1.0, width=1.0, amplitude=np.radians(0.1), channel=0,
+                                base=r.u)
+    sol = simulate(m, r.x, 2.0, inputs=u, dt=0.02, n_save=101)
+    assert int(sol.result) == 0
+    np.testing.assert_allclose(data[:, 0], np.asarray(sol.ts), rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(data[:, 1:6], np.asarray(sol.xs), rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(data[:, 6:8], np.asarray(sol.us), rtol=1e-11, atol=1e-12)
+    # ... and the doublet really moved the vehicle (the comparison is not of two constants)
+    assert np.degrees(np.ptp(data[:, 2])) > 1e-3
 
 
 def test_bad_input_exit_code(capsys):
