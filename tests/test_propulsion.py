@@ -616,9 +616,10 @@ def test_random_points_invariants_and_oracle():
 
 
 @pytest.mark.slow
-def test_jacobians_finite_on_random_valid_points():
-    # Finite forward-mode Jacobians (all 14 inputs) on 256 random points across the ranges of
-    # the randomised test, including points within 1e-3 of phi_max and of delta_fb = 0.
+def test_jacobians_on_random_valid_points_match_central_differences():
+    # Forward-mode Jacobians (all 14 inputs) on 256 random points across the ranges of the
+    # randomised test, including points within 1e-3 of phi_max and of delta_fb = 0: finite
+    # everywhere, and equal to central differences at every valid point off the switch.
     rng = np.random.default_rng(7)
     pts = []
     for k in range(256):
@@ -640,3 +641,18 @@ def test_jacobians_finite_on_random_valid_points():
     ok = np.asarray(jax.vmap(lambda x: _engine_from_vec(x).valid)(X))
     assert ok.sum() > 100
     assert np.all(np.isfinite(J[ok]))
+    # At delta_fb = 0 exactly the derivative is one-sided (a central difference averages the two
+    # sides), so those points are checked for finiteness only. Within 1e-3 of phi_max the
+    # derivative grows like (phi_max - phi)^-1/2 and the central difference's truncation error
+    # is ~ (step / distance)^2 ~ 1e-4 (measured: worst 2.7e-4); elsewhere worst 3.6e-6.
+    Xn = np.asarray(X)
+    near_choke = np.zeros(len(Xn), bool)
+    near_choke[::5] = True
+    off_switch = Xn[:, KEYS.index("delta_fb")] != 0.0
+    for sel, rtol in ((ok & off_switch & ~near_choke, 1e-5), (ok & off_switch & near_choke, 1e-3)):
+        idx = np.flatnonzero(sel)
+        assert len(idx) > 40
+        for c in range(0, len(idx), 4):  # 4 points x 14 inputs x 2 fit in one PAD batch
+            pts_c = Xn[idx[c : c + 4]]
+            assert_derivatives_close(J[idx[c : c + 4]], central_differences(pts_c), pts_c,
+                                     rtol=rtol)
