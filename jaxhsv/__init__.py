@@ -15,6 +15,11 @@ Sub-packages: ``atmosphere``, ``gas``, ``structure``, ``vehicle``, ``aero``, ``p
 
 __version__ = "0.1.0"
 
+from . import _xla
+
+
+_xla.apply()  # before anything can start a JAX backend; see jaxhsv/_xla.py (opt out: JAXHSV_XLA_FLAGS=0)
+
 from . import (
     analysis as analysis,
     atmosphere as atmosphere,
@@ -29,6 +34,7 @@ from . import (
     vehicle as vehicle,
 )
 from ._results import Regime as Regime, describe as describe, is_valid as is_valid
+from ._xla import compile_flags_applied as compile_flags_applied  # noqa: E402
 from .analysis import (
     StateSpace as StateSpace,
     TrimBounds as TrimBounds,

@@ -1,8 +1,10 @@
 """Linearisation, poles, transmission zeros and mode classification (SPEC section 10).
 
-A and B are exact Jacobians of the equations of motion (``jax.jacfwd``); a central-difference
-Jacobian is computed alongside as a cross-check. Poles, zeros and modes work on concrete numbers
-(NumPy/SciPy), after the linearisation.
+A and B are exact Jacobians of the equations of motion (``jax.jacfwd``), from the compiled
+kernel ``dynamics.eom_jacobian_jit`` that the trim's iterations also call, so a trim followed by
+a linearisation compiles the model once. A central-difference cross-check is available on request (``check=True``): it
+compiles a second program, so it is opt-in (issue 10). Poles, zeros and modes work on concrete
+numbers (NumPy/SciPy), after the linearisation.
 """
 
 import dataclasses
@@ -14,7 +16,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from ..dynamics._eom import INPUTS, eom, state_names
+from .._validate import is_concrete
+from ..dynamics._eom import INPUTS, eom, eom_jacobian_jit, state_names
 from ..models.base import AbstractModel
 from ._trim import TrimResult
 
@@ -29,7 +32,7 @@ class StateSpace(eqx.Module):
         A: (n, n) [SPEC section 1 state units per s]; B: (n, 2); C: (4, n); D: (4, 2).
         x0: operating state (n,); u0: operating input (2,).
         fd_max_rel_diff: largest relative difference between the AD and central-difference
-            Jacobians [A B] (see ``linearize``).
+            Jacobians [A B] (see ``linearize``); NaN unless ``linearize(..., check=True)``.
         states, inputs, outputs: names (static).
     """
 
@@ -67,10 +70,12 @@ def _fd_steps(x, u, dtype):
     return eps ** (1.0 / 3.0) * np.maximum(np.abs(z), scale)
 
 
+
+
+
 @eqx.filter_jit
-def _jacobians(model, x0, u0, steps):
+def _fd_check(model, x0, u0, A, B, steps):
     f = lambda x, u: eom(model, x, u)
-    A, B = jax.jacfwd(f, argnums=(0, 1))(x0, u0)
     n_x = x0.shape[0]
     z0 = jnp.concatenate([x0, u0])
     fz = lambda z: f(z[:n_x], z[n_x:])
@@ -84,10 +89,11 @@ def _jacobians(model, x0, u0, steps):
     col = jnp.max(jnp.abs(J), axis=0, keepdims=True)
     floor = 1e-6 * jnp.sqrt(row * col) + jnp.finfo(x0.dtype).tiny
     rel = jnp.max(jnp.abs(J - J_fd) / jnp.maximum(jnp.abs(J), floor))
-    return A, B, rel
+    return rel
 
 
-def linearize(model: AbstractModel, operating_point, u=None) -> StateSpace:
+def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = False
+              ) -> StateSpace:
     """Linearise the equations of motion of SPEC section 8 about an operating point.
 
     Args:
@@ -95,12 +101,18 @@ def linearize(model: AbstractModel, operating_point, u=None) -> StateSpace:
         operating_point: a ``TrimResult`` (its ``x`` and ``u``), or a state x, shape
             (5 + 2 n_modes,), with ``u`` given.
         u: input (delta_e [rad], phi [-]) when ``operating_point`` is a state.
+        check: also compute a central-difference Jacobian and report the largest relative
+            difference in ``fd_max_rel_diff`` (a second compiled program; default off).
 
     Returns:
         ``StateSpace`` with A = df/dx, B = df/du by ``jax.jacfwd`` (exact), outputs V [ft/s],
         h [ft], gamma = theta - alpha [rad], alpha [rad] (C constant, D = 0), and
-        ``fd_max_rel_diff``: the largest elementwise relative difference between [A B] and a
-        central-difference Jacobian with steps eps^(1/3) max(|z|, scale) (ours).
+        ``fd_max_rel_diff``: with ``check``, the largest elementwise relative difference between
+        [A B] and a central-difference Jacobian with steps eps^(1/3) max(|z|, scale) (ours);
+        NaN otherwise. For a concrete converged ``TrimResult`` the A and B of the trim's last
+        iteration are reused (same kernel, same point: no new compile); under a transformation
+        (e.g. ``jax.grad`` of an eigenvalue through the trim) they are recomputed so that
+        derivatives flow.
 
     Raises:
         ValueError: wrong state/input shapes or a non-converged TrimResult.
@@ -109,7 +121,8 @@ def linearize(model: AbstractModel, operating_point, u=None) -> StateSpace:
         SPEC section 10.
     """
     if isinstance(operating_point, TrimResult):
-        if operating_point.result.ndim == 0 and int(operating_point.result) != 0:
+        if (is_concrete(operating_point.result) and operating_point.result.ndim == 0
+                and int(operating_point.result) != 0):
             raise ValueError("operating_point is a TrimResult that did not converge "
                              f"(result {int(operating_point.result)}): "
                              + operating_point.message())
@@ -127,8 +140,12 @@ def linearize(model: AbstractModel, operating_point, u=None) -> StateSpace:
         raise ValueError(f"state must have shape ({n_x},); got {x0.shape}")
     if u0.shape != (2,):
         raise ValueError(f"u must have shape (2,); got {u0.shape}")
-    steps = jnp.asarray(_fd_steps(np.asarray(x0), np.asarray(u0), dt), dt)
-    A, B, rel = _jacobians(model, x0, u0, steps)
+    _, A, B, _ = eom_jacobian_jit(model, x0, u0)
+    if check:
+        steps = jnp.asarray(_fd_steps(np.asarray(x0), np.asarray(u0), dt), dt)
+        rel = _fd_check(model, x0, u0, A, B, steps)
+    else:
+        rel = jnp.asarray(jnp.nan, dt)
     C = jnp.asarray(_output_matrix(n_x), dt)
     D = jnp.zeros((len(OUTPUTS), 2), dt)
     return StateSpace(A=A, B=B, C=C, D=D, x0=x0, u0=u0, fd_max_rel_diff=rel,

@@ -9,14 +9,20 @@ Residuals, each scaled to a dimensionless number of order one per unit error (ou
     r_i     = (N_i - omega_i^2 eta_i) / omega_i^2   (error of eta_i in ft*slug^0.5)
 
 Bounds by a smooth reparameterisation, p = lo + (hi - lo)(1 + tanh z)/2, so every iterate is in
-range and an infeasible request drives z to large |z| instead of leaving the valid domain. The
-default solver is optimistix's Dogleg (a trust-region Gauss-Newton/steepest-descent blend on the
-AD Jacobian): quadratic near a zero-residual root, and it stays finite where a bound makes the
-Jacobian singular, so the diagnostics can say which residual could not be zeroed (plain Newton
-diverges there; it is available as solver='newton'). Convergence is decided *here*,
-from the residual at the returned point, never from the solver's flag alone. Derivatives of the
-trim with respect to any model parameter, V or h come from optimistix's ``ImplicitAdjoint``
-(implicit function theorem), i.e. they are exact for the converged trim.
+range and an infeasible request drives z to large |z| instead of leaving the valid domain.
+
+The solver (ours, issue 10) is a Levenberg-Marquardt iteration (damped Newton with Marquardt's
+diagonal scaling; a step is kept only if it lowers the sum of squared residuals, otherwise the
+damping grows): quadratic near a zero-residual root, and it stays finite where a bound makes the
+Jacobian singular, so the diagnostics can say which residual could not be zeroed (plain Newton,
+solver='newton', diverges there). Each iteration evaluates the model *once*, value and Jacobian
+together (``dynamics.eom_jacobian``), and carries the result in the loop state, so the trim
+program holds one copy of the model's graph and the diagnostics at the returned point (residual,
+Jacobian condition number, A and B) need no further evaluation. (The optimistix solvers this
+replaced inlined the model about five times per iteration: issue 10.) Convergence is decided
+*here*, from the residual at the returned point, never from the iteration's stopping rule
+alone. Derivatives of the trim with respect to any model parameter, V or h come from
+``jax.lax.custom_root`` (implicit function theorem), i.e. they are exact for the converged trim.
 """
 
 import enum
@@ -25,11 +31,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
-from ..dynamics._eom import eom_and_forces
+from ..dynamics._eom import eom_and_forces, eom_jacobian
 from ..models.base import AbstractModel
 from ..units import DEG, RAD
 
@@ -101,6 +106,10 @@ class TrimResult(eqx.Module):
         cond: 2-norm condition number of the scaled residual Jacobian with respect to the
             physical unknowns (alpha, delta_e, phi, eta) at the returned point.
         tol: acceptance tolerance on ``residual_norm``.
+        A, B: Jacobians d xdot/dx (n_x, n_x) and d xdot/du (n_x, 2) of the equations of motion
+            at the returned point, from the solver's last evaluation (free: e.g. a linear model
+            at every point of an envelope). They carry no derivatives; ``linearize`` gives
+            differentiable ones.
         n_modes: number of elastic modes (static).
     """
 
@@ -122,6 +131,8 @@ class TrimResult(eqx.Module):
     worst: jax.Array
     cond: jax.Array
     tol: jax.Array
+    A: jax.Array
+    B: jax.Array
     n_modes: int = eqx.field(static=True, default=0)
 
     @property
@@ -205,26 +216,79 @@ def trim_state(n_modes, V, h, p):
     return x, u
 
 
-def _scaled_residual(model, V, h, p):
-    """Scaled residual vector (module docstring) and (xdot, regime) at unknowns ``p``."""
+def _residual_scale(model, V, dt):
+    """Row scaling of the trim residual (module docstring) and the rows of xdot it takes."""
     n = model.n_modes
-    dt = p.dtype
-    x, u = trim_state(n, V, h, p)
-    xdot, f = eom_and_forces(model, x, u)
     g = jnp.asarray(model.g, dt)
     ell = jnp.sqrt(jnp.asarray(model.Iyy, dt) / jnp.asarray(model.mass, dt))
-    r = [xdot[0] / g, xdot[1] * x[0] / g, xdot[2] * ell / g]
-    r = jnp.stack(r)
+    scale = [1.0 / g, V / g, ell / g]
     if n:
-        omega = jnp.asarray(model.omega, dt)
-        r = jnp.concatenate([r, xdot[6::2][:n] / omega**2])
-    return r, (xdot, f.regime)
+        scale = jnp.concatenate([jnp.stack(scale), 1.0 / jnp.asarray(model.omega, dt) ** 2])
+    else:
+        scale = jnp.stack(scale)
+    rows = np.array([0, 1, 2] + [6 + 2 * i for i in range(n)])
+    return scale, rows
+
+
+def _unknown_maps(n_modes):
+    """Static (n_x, 3 + n) and (2, 3 + n) matrices d x / d p and d u / d p of ``trim_state``
+    (theta = alpha, so alpha drives states 1 and 3)."""
+    n_x, n_p = 5 + 2 * n_modes, 3 + n_modes
+    Px = np.zeros((n_x, n_p))
+    Px[1, 0] = Px[3, 0] = 1.0
+    for i in range(n_modes):
+        Px[5 + 2 * i, 3 + i] = 1.0
+    Pu = np.zeros((2, n_p))
+    Pu[0, 1] = Pu[1, 2] = 1.0
+    return Px, Pu
+
+
+def _scaled_residual(model, V, h, p):
+    """Scaled residual vector (module docstring) and (xdot, regime) at unknowns ``p``."""
+    dt = p.dtype
+    x, u = trim_state(model.n_modes, V, h, p)
+    xdot, f = eom_and_forces(model, x, u)
+    scale, rows = _residual_scale(model, V, dt)
+    return scale * xdot[rows], (xdot, f.regime)
+
+
+class _Eval(eqx.Module):
+    """One kernel evaluation at physical unknowns p: residual, its Jacobian w.r.t. p, and the
+    full linear model (A, B) at the trim state."""
+
+    r: jax.Array
+    Jp: jax.Array
+    xdot: jax.Array
+    regime: jax.Array
+    A: jax.Array
+    B: jax.Array
+
+
+def _from_kernel(model, V, p, kernel) -> _Eval:
+    """Residual and its Jacobian w.r.t. p from the kernel's (xdot, A, B, regime) at p."""
+    dt = p.dtype
+    xdot, A, B, regime = kernel
+    scale, rows = _residual_scale(model, V, dt)
+    Px, Pu = (jnp.asarray(m, dt) for m in _unknown_maps(model.n_modes))
+    Jp = scale[:, None] * (A[rows] @ Px + B[rows] @ Pu)
+    return _Eval(r=scale * xdot[rows], Jp=Jp, xdot=xdot, regime=regime, A=A, B=B)
+
+
+def _kernel_at(model, V, h, p, kernel_fn):
+    x, u = trim_state(model.n_modes, V, h, p)
+    return _from_kernel(model, V, p, kernel_fn(model, x, u))
+
+
+def _dphys_dz(z, lo, hi):
+    """Diagonal of d p / d z of ``_to_phys``."""
+    t = jnp.tanh(z[:3])
+    return jnp.concatenate([0.5 * (hi - lo) * (1.0 - t * t), jnp.ones_like(z[3:])])
 
 
 def _default_guess(model, V, h, lo, hi, dt):
     """Default starting point (ours): alpha 1.5 deg, delta_e 5 deg, phi 0.4 (moved inside the
-    bounds if needed), eta = 0. (No model evaluation: for the physics-based model every
-    evaluation in the trim graph is a large inlined copy.)"""
+    bounds if needed), eta = 0 (the solver's first Newton step then gives eta the static modal
+    balance N_i / omega_i^2 to first order)."""
     del V, h
     p3 = jnp.asarray([1.5 * DEG, 5.0 * DEG, 0.4], dt)
     lo = jnp.asarray(lo, dt)
@@ -233,75 +297,141 @@ def _default_guess(model, V, h, lo, hi, dt):
     return jnp.concatenate([p3, jnp.zeros((model.n_modes,), dt)])
 
 
-def _make_solver(solver, rtol, atol):
-    if solver is None or solver == "dogleg":
-        return optx.Dogleg(rtol=rtol, atol=atol)
-    if solver == "lm":
-        return optx.LevenbergMarquardt(rtol=rtol, atol=atol)
-    if solver == "newton":
-        return optx.Newton(rtol=rtol, atol=atol)
-    if isinstance(solver, str):
-        raise ValueError(f"solver={solver!r} is not one of 'dogleg', 'lm', 'newton' "
-                         "(or pass an optimistix solver)")
-    return solver
+SOLVERS = ("lm", "newton")
+
+_LAM0 = 1e-6  # initial Levenberg-Marquardt damping (ours: nearly a Newton step first)
+_LAM_MAX = 1e12  # damping at which the iteration is declared stalled
 
 
-def _solve(fn, solver, z0, args, max_steps):
-    """One optimistix root solve (implicit adjoint). Least-squares solvers run in the default
-    float dtype: optimistix keeps their trust-region radius in that dtype, which breaks float32
-    problems when x64 is on (the float32 result is cast back)."""
+class _LoopState(eqx.Module):
+    z: jax.Array  # accepted iterate (bounded-reparameterised unknowns)
+    ev: _Eval  # kernel values at z
+    cost: jax.Array  # sum r^2 at z (inf before the first accepted evaluation)
+    z_try: jax.Array  # next point to evaluate
+    lam: jax.Array
+    k: jax.Array  # kernel evaluations so far
+    done: jax.Array
+    step_hit: jax.Array  # False if it stopped on max_steps
+
+
+def _lm_step(ev, z, lam, lo, hi, newton):
+    """Levenberg-Marquardt step (Marquardt's diagonal scaling) by QR of the augmented system
+    [J; sqrt(lam) D] dz = [-r; 0]: exactly Newton's step for lam = 0 and a square J, without
+    squaring J's condition number as the normal equations would."""
+    J = ev.Jp * _dphys_dz(z, lo, hi)[None, :]
+    n = J.shape[1]
+    d = jnp.sum(J * J, axis=0)
+    tiny = jnp.finfo(J.dtype).eps
+    d = d + tiny * (1.0 + jnp.max(d))
+    lam_eff = jnp.zeros_like(lam) if newton else lam
+    Aug = jnp.concatenate([J, jnp.diag(jnp.sqrt(lam_eff * d))], axis=0)
+    rhs = jnp.concatenate([-ev.r, jnp.zeros((n,), J.dtype)])
+    q, R = jnp.linalg.qr(Aug)
+    diagR = jnp.diagonal(R)
+    Rs = R + jnp.diag(jnp.where(jnp.abs(diagR) > tiny * jnp.max(jnp.abs(diagR)), 0.0,
+                                tiny * (1.0 + jnp.max(jnp.abs(diagR)))))
+    dz = jax.scipy.linalg.solve_triangular(Rs, q.T @ rhs, lower=False)
+    return jnp.where(jnp.all(jnp.isfinite(dz)), dz, 0.0)
+
+
+def _loop_init(model, z0):
     dt = z0.dtype
-    if isinstance(solver, optx.AbstractLeastSquaresSolver):
-        wide = jnp.result_type(float)
-        args = jax.tree_util.tree_map(
-            lambda a: a.astype(wide) if eqx.is_inexact_array(a) else a, args)
-        fn_w = lambda z, a: fn(z, a).astype(wide)
-        sol = optx.root_find(fn_w, solver, z0.astype(wide), args=args, max_steps=max_steps,
-                             throw=False)
-    else:
-        sol = optx.root_find(fn, solver, z0, args=args, max_steps=max_steps, throw=False)
-    return (sol.value.astype(dt), jnp.asarray(sol.stats["num_steps"], jnp.int32),
-            sol.result == optx.RESULTS.max_steps_reached)
+    nx = 5 + 2 * model.n_modes
+    n = 3 + model.n_modes
+    blank = _Eval(r=jnp.full((n,), jnp.inf, dt), Jp=jnp.zeros((n, n), dt),
+                  xdot=jnp.zeros((nx,), dt), regime=jnp.zeros((), jnp.int32),
+                  A=jnp.zeros((nx, nx), dt), B=jnp.zeros((nx, 2), dt))
+    return _LoopState(z=z0, ev=blank, cost=jnp.asarray(jnp.inf, dt), z_try=z0,
+                      lam=jnp.asarray(_LAM0, dt), k=jnp.zeros((), jnp.int32),
+                      done=jnp.zeros((), bool), step_hit=jnp.zeros((), bool))
 
 
-@eqx.filter_jit
-def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
-    """Jitted trim for one point; ``guess`` (physical unknowns) may be None."""
+def _loop_update(s: _LoopState, ev: _Eval, lo, hi, max_steps, newton) -> _LoopState:
+    """One Levenberg-Marquardt iteration given the kernel's evaluation ``ev`` at ``s.z_try``:
+    accept or reject the trial point, adapt the damping, propose the next point, decide."""
+    dt = s.z.dtype
+    eps = jnp.finfo(dt).eps
+    stol = eps ** 0.75  # step tolerance (relative + absolute) on the reparameterised unknowns
+    rtight = 16.0 * eps  # residual at which there is nothing left to gain
+    cost_t = jnp.sum(ev.r * ev.r)
+    ok = jnp.isfinite(cost_t) & jnp.all(jnp.isfinite(ev.Jp))
+    accept = ok & ((cost_t < s.cost) | newton)
+    pick = lambda a, b: jax.tree_util.tree_map(lambda u, v: jnp.where(accept, u, v), a, b)
+    z = jnp.where(accept, s.z_try, s.z)
+    ev_k = pick(ev, s.ev)
+    cost = jnp.where(accept, cost_t, s.cost)
+    moved = jnp.max(jnp.abs(s.z_try - s.z))
+    tol_z = stol * (1.0 + jnp.max(jnp.abs(z)))
+    lam = jnp.where(accept, jnp.maximum(s.lam * 0.3, eps), s.lam * 10.0)
+    dz = _lm_step(ev_k, z, lam, lo, hi, newton)
+    k = s.k + 1
+    converged = ((jnp.max(jnp.abs(ev_k.r)) <= rtight)
+                 | (accept & (moved <= tol_z) & (s.k > 0))
+                 | (jnp.isfinite(cost) & (jnp.max(jnp.abs(dz)) <= eps * (1.0 + jnp.max(jnp.abs(z))))))
+    stalled = (lam > _LAM_MAX) | (newton & ~ok)
+    hit = k >= max_steps
+    return _LoopState(z=z, ev=ev_k, cost=cost, z_try=z + dz, lam=lam, k=k,
+                      done=converged | stalled | hit, step_hit=hit & ~converged & ~stalled)
+
+
+def _solve_traced(model, V, h, z0, lo, hi, max_steps, newton):
+    """The iteration as one ``lax.while_loop`` (for jit/vmap/grad callers), wrapped in
+    ``lax.custom_root``: derivatives of the solution with respect to the model's arrays, V and h
+    by the implicit function theorem (the residual's Jacobian at the root, one linear solve),
+    never by differentiating through the iterations."""
+
+    def F(z):
+        return _scaled_residual(model, V, h, _to_phys(z, lo, hi))[0]
+
+    def solve(_, z_init):
+        def body(s):
+            ev = _kernel_at(model, V, h, _to_phys(s.z_try, lo, hi), eom_jacobian)
+            return _loop_update(s, ev, lo, hi, max_steps, newton)
+
+        out = jax.lax.while_loop(lambda s: ~s.done, body, _loop_init(model, z_init))
+        # custom_root gives integer/bool aux outputs integer tangents instead of float0
+        # (jax 0.10.2), which its own JVP check rejects: carry them as floats across it.
+        dt = out.z.dtype
+        ev = eqx.tree_at(lambda e: e.regime, out.ev, out.ev.regime.astype(dt))
+        return out.z, (ev, out.k.astype(dt), out.step_hit.astype(dt))
+
+    def tangent_solve(g, y):
+        return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+
+    z, (ev, k, hit) = jax.lax.custom_root(F, z0, solve, tangent_solve, has_aux=True)
+    ev = eqx.tree_at(lambda e: e.regime, ev, ev.regime.astype(jnp.int32))
+    return z, (ev, k.astype(jnp.int32), hit.astype(bool))
+
+
+def _start(model, V, h, guess, lo, hi):
     dt = jnp.result_type(V, h, float)
     V = jnp.asarray(V, dt)
     h = jnp.asarray(h, dt)
     lo = jnp.asarray(lo, dt)
     hi = jnp.asarray(hi, dt)
     p0 = _default_guess(model, V, h, lo, hi, dt)
-    if guess is not None:
-        # NaN entries of the guess mean "use the default" (one compiled path for both cases).
-        guess = jnp.asarray(guess, dt)
-        p0 = jnp.where(jnp.isnan(guess), p0, guess)
-    z0 = _to_z(p0, lo, hi)
+    guess = jnp.asarray(guess, dt)
+    p0 = jnp.where(jnp.isnan(guess), p0, guess)
+    return V, h, lo, hi, _to_z(p0, lo, hi)
 
-    def fn(z, args):
-        mdl, V_, h_ = args
-        lo_, hi_ = jnp.asarray(lo, z.dtype), jnp.asarray(hi, z.dtype)
-        return _scaled_residual(mdl, V_, h_, _to_phys(z, lo_, hi_))[0]
 
-    z, iters, max_steps_hit = _solve(fn, solver, z0, (model, V, h), max_steps)
+def _finish(model, V, h, z, ev, iters, max_steps_hit, lo, hi, tol) -> TrimResult:
+    """Result code and diagnostics from the solver's own last evaluation at the returned point
+    (no re-evaluation of the model)."""
+    dt = z.dtype
     p = _to_phys(z, lo, hi)
-    r, (xdot, regime) = _scaled_residual(model, V, h, p)
-    # Diagnostics do not need derivatives (and cond's SVD would give NaN ones at degeneracy).
-    # (For a big model every extra evaluation is another inlined copy of its graph, so the
-    # Jacobian is taken with the residual as aux instead of evaluating separately.)
+    ev = jax.lax.stop_gradient(ev)
     p_sg = jax.lax.stop_gradient(p)
-    J = jax.jacfwd(lambda q: _scaled_residual(jax.lax.stop_gradient(model), V, h, q)[0])(p_sg)
-    J = jax.lax.stop_gradient(J)
+    J = ev.Jp
     cond = jnp.where(jnp.all(jnp.isfinite(J)), jnp.linalg.cond(jnp.nan_to_num(J)), jnp.inf)
-    r_sg = jax.lax.stop_gradient(r)
-    absr = jnp.abs(r_sg)
+    absr = jnp.abs(ev.r)
     norm = jnp.max(jnp.where(jnp.isfinite(absr), absr, jnp.inf))
     worst = jnp.argmax(jnp.where(jnp.isfinite(absr), absr, jnp.inf)).astype(jnp.int32)
     s = 2.0 * (p_sg[:3] - lo) / (hi - lo) - 1.0
     at_bound = jnp.any(jnp.abs(s) > 1.0 - 1e-2)
     finite = jnp.all(jnp.isfinite(p_sg)) & jnp.isfinite(norm)
     small = norm <= tol
+    regime = ev.regime
     code = jnp.where(
         ~finite,
         TrimCode.SOLVER_FAILED,
@@ -316,10 +446,54 @@ def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     x, u = trim_state(model.n_modes, V, h, p)
     return TrimResult(
         alpha=p[0], delta_e=p[1], phi=p[2], eta=p[3:], V=V, h=h, mach=V / a, x=x, u=u,
-        residual=r, xdot=xdot, residual_norm=norm, iterations=iters,
+        residual=ev.r, xdot=ev.xdot, residual_norm=norm, iterations=iters,
         result=code, regime=jnp.asarray(regime, jnp.int32), worst=worst, cond=cond,
-        tol=jnp.asarray(tol, dt), n_modes=model.n_modes,
+        tol=jnp.asarray(tol, dt), A=ev.A, B=ev.B, n_modes=model.n_modes,
     )
+
+
+@eqx.filter_jit
+def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
+    """Jitted trim for one point; NaN entries of ``guess`` (physical unknowns) mean default.
+    Used under transformations (jit, vmap, grad) and by the envelope."""
+    V, h, lo, hi, z0 = _start(model, V, h, guess, lo, hi)
+    z, (ev, iters, hit) = _solve_traced(model, V, h, z0, lo, hi, max_steps, solver == "newton")
+    return _finish(model, V, h, z, ev, iters, hit, lo, hi, tol)
+
+
+_start_jit = eqx.filter_jit(_start)
+_update_jit = eqx.filter_jit(
+    lambda model, V, s, kernel, p, lo, hi, max_steps, newton: _loop_update(
+        s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton))
+_finish_jit = eqx.filter_jit(_finish)
+_to_phys_jit = jax.jit(_to_phys)
+_trim_state_jit = eqx.filter_jit(trim_state)
+
+
+def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):
+    """The same iteration driven from Python for concrete inputs: each step calls the compiled
+    kernel ``eom_jacobian`` -- the very program ``linearize`` calls, so a trim followed by a
+    linearisation compiles the model once per process (and the persistent cache serves both)
+    -- plus a small compiled update. Numbers equal those of ``_trim_core``'s loop."""
+    from ..dynamics._eom import eom_jacobian_jit
+
+    newton = solver == "newton"
+    V, h, lo, hi, z0 = _start_jit(model, V, h, guess, lo, hi)
+    s = _loop_init(model, z0)
+    while not bool(s.done):
+        p = _to_phys_jit(s.z_try, lo, hi)
+        x, u = _trim_state_jit(model.n_modes, V, h, p)
+        kernel = eom_jacobian_jit(model, x, u)
+        s = _update_jit(model, V, s, kernel, p, lo, hi, max_steps, newton)
+    return _finish_jit(model, V, h, s.z, s.ev, s.k, s.step_hit, lo, hi, tol)
+
+
+def _make_solver(solver):
+    if solver is None:
+        return "lm"
+    if solver not in SOLVERS:
+        raise ValueError(f"solver={solver!r} is not one of {list(SOLVERS)}")
+    return solver
 
 
 def _resolve_V(model, mach, velocity, altitude):
@@ -375,13 +549,12 @@ def trim(
         altitude: geometric altitude [ft], -16,404 ... 282,152 ft.
         guess: starting point, shape (3 + n_modes,): (alpha [rad], delta_e [rad], phi, eta...),
             or a previous ``TrimResult``. Default: see ``_default_guess`` (alpha 1.5 deg,
-            delta_e 5 deg, phi 0.4, eta from the static modal balance).
+            delta_e 5 deg, phi 0.4, eta = 0).
         bounds: ``TrimBounds`` (default |alpha| < 10 deg, |delta_e| < 30 deg, 0 < phi < 1.5).
         throw: raise ``TrimError`` (with an explanation) if the trim does not converge.
-        max_steps: solver step limit.
-        solver: 'dogleg' (default, optimistix's trust-region Dogleg on the AD Jacobian),
-            'newton', 'lm' (Levenberg-Marquardt), or any optimistix root-finder /
-            least-squares solver instance.
+        max_steps: limit on model evaluations (each one value + Jacobian).
+        solver: 'lm' (default: Levenberg-Marquardt, module docstring) or 'newton' (undamped,
+            every step taken; fastest from a good guess, diverges from a poor one).
         tol: acceptance tolerance on the max scaled residual (default sqrt(eps) of the dtype).
 
     Returns:
@@ -395,8 +568,8 @@ def trim(
         TrimError: with ``throw=True`` when the result is not ``SUCCESS``.
 
     References:
-        SPEC section 10; optimistix (Rader, Lyons & Kidger 2024) for the solvers and the
-        implicit adjoint.
+        SPEC section 10; Levenberg (1944), Marquardt (1963); ``jax.lax.custom_root`` for the
+        implicit derivatives.
     """
     bounds = TrimBounds() if bounds is None else bounds
     lo, hi = bounds.arrays()
@@ -411,12 +584,13 @@ def trim(
         check_range("guess[2] (phi)", g[2], lo[2], hi[2], lo_open=True, hi_open=True)
     dt = jnp.result_type(V, altitude, float)
     tol = default_tol(dt) if tol is None else tol
-    stol = float(np.finfo(dt).eps ** 0.75)
     # Arrays, not Python floats: filter_jit would treat floats as static and recompile per value.
     V = jnp.asarray(V, dt)
     h = jnp.asarray(altitude, dt)
-    res = _trim_core(model, V, h, g, lo, hi, _make_solver(solver, stol, stol),
-                     int(max_steps), float(tol))
+    concrete = all(is_concrete(leaf) for leaf in jax.tree_util.tree_leaves(
+        (eqx.filter(model, eqx.is_array), V, h, g)))
+    core = _trim_eager if concrete else _trim_core
+    res = core(model, V, h, g, lo, hi, _make_solver(solver), int(max_steps), float(tol))
     if throw and is_concrete(res.result) and np.any(np.asarray(res.result) != 0):
         raise TrimError(res.message())
     return res
@@ -458,15 +632,11 @@ def trim_envelope(
 ) -> TrimResult:
     """Trim over a Mach (or velocity) x altitude grid in one compiled call.
 
-    Design (ours), with the default ``solver=None``: (1) Newton on all points at once (one flat
-    ``vmap``) from the default guess -- the fastest where the point is trimmable; (2) only if
-    some failed: Dogleg over the grid as a ``lax.scan`` over the Mach rows, each row a ``vmap``
-    over the altitudes, each point warm-started from the converged trim of the same altitude in
-    the previous row (continuation in Mach), the first row from the default guess; its result
-    replaces pass 1 where pass 1 failed (so infeasible points carry Dogleg's finite
-    diagnostics); (3) with ``retry``, points still failing are re-solved from the default guess
-    (same compiled function as (2)) and the better outcome kept. With an explicit ``solver``
-    only (2) and (3) run, with that solver.
+    Design (ours): the grid is a ``lax.scan`` over the Mach rows, each row a ``vmap`` over the
+    altitudes, each point warm-started from the converged trim of the same altitude in the
+    previous row (continuation in Mach), the first row from the default guess. With ``retry``,
+    points that failed are re-solved from the default guess (the same compiled program with
+    warm starts off) and the better outcome kept.
 
     Args:
         model: any ``AbstractModel``.
@@ -503,38 +673,15 @@ def trim_envelope(
     lo, hi = bounds.arrays()
     dt = jnp.result_type(float)
     tol = default_tol(dt) if tol is None else float(tol)
-    stol = float(np.finfo(dt).eps ** 0.75)
-    slv = _make_solver(solver, stol, stol)
+    slv = _make_solver(solver)
     V_j, h_j = jnp.asarray(V_grid, dt), jnp.asarray(h_grid, dt)
-    merge = lambda res, new, take: jax.tree_util.tree_map(
-        lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a), res, new)
-    if solver is None:
-        # Pass 1: Newton on every point at once from the default guess (one flat vmap: the
-        # cheapest when the point is feasible). Points where it fails go to the robust passes.
-        newton = _make_solver("newton", stol, stol)
-        res = _flat_core(model, V_j.reshape(-1), h_j.reshape(-1), lo, hi, newton,
-                         int(max_steps), tol)
-        res = jax.tree_util.tree_map(lambda a: a.reshape(V_grid.shape + a.shape[1:]), res)
-        failed = np.asarray(res.result) != 0
-        if failed.any():
-            again = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv,
-                                   int(max_steps), tol)
-            res = merge(res, again, failed)
-    else:
-        res = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv, int(max_steps),
-                             tol)
+    res = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv, int(max_steps), tol)
     if retry and bool(np.any(np.asarray(res.result) != 0)):
         # Same compiled function, every point from the default guess.
         again = _envelope_core(model, V_j, h_j, jnp.asarray(False), lo, hi, slv,
                                int(max_steps), tol)
         take = (np.asarray(res.result) != 0) & (np.asarray(again.result) == 0)
-        res = merge(res, again, take)
+        res = jax.tree_util.tree_map(
+            lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a),
+            res, again)
     return res
-
-
-@eqx.filter_jit
-def _flat_core(model, V, h, lo, hi, solver, max_steps, tol):
-    nan = jnp.full((3 + model.n_modes,), jnp.nan, V.dtype)
-    return jax.vmap(
-        lambda V_, h_: _trim_core.__wrapped__(model, V_, h_, nan, lo, hi, solver, max_steps, tol)
-    )(V, h)

@@ -5,6 +5,7 @@ from ._eom import (
     StateIndex as StateIndex,
     eom as eom,
     eom_and_forces as eom_and_forces,
+    eom_jacobian as eom_jacobian,
     split_state as split_state,
     state_names as state_names,
     state_units as state_units,

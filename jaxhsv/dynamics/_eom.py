@@ -131,3 +131,36 @@ def eom(model: AbstractModel, x, u) -> jax.Array:
 
 
 eom_jit = eqx.filter_jit(eom)
+
+
+def eom_jacobian(model: AbstractModel, x, u):
+    """State derivative and its Jacobians from one trace of the model (the shared kernel).
+
+    ``jax.jacfwd(..., has_aux=True)`` returns the value as auxiliary output of the same forward
+    pass, so a program that needs f, A and B holds one copy of the model's graph (STYLE: value
+    and Jacobian together). Trim (every iteration), linearisation and the envelope use it.
+
+    Args:
+        model: any ``AbstractModel``.
+        x: state (5 + 2 n_modes,) in SPEC section 1 units; u: input (delta_e [rad], phi [-]).
+
+    Returns:
+        (xdot (n,), A = d xdot/dx (n, n), B = d xdot/du (n, 2), regime int32 flags at (x, u)).
+    """
+    x = jnp.asarray(x)
+    dt = jnp.result_type(x, float)
+    x = x.astype(dt)
+    u = jnp.asarray(u, dt)
+    n_x = x.shape[0]
+
+    def f(z):
+        xdot, forces = eom_and_forces(model, z[:n_x], z[n_x:])
+        return xdot, (xdot, forces.regime)
+
+    J, (xdot, regime) = jax.jacfwd(f, has_aux=True)(jnp.concatenate([x, u]))
+    return xdot, J[:, :n_x], J[:, n_x:], jnp.asarray(regime, jnp.int32)
+
+
+#: ``eom_jacobian`` compiled once per (model structure, dtype) and shared by every caller in the
+#: process: the eager trim's iterations and ``linearize`` (issue 10, "one compiled kernel").
+eom_jacobian_jit = eqx.filter_jit(eom_jacobian)

@@ -15,30 +15,28 @@ p_inf (ours, docs/model.md).
 
 from __future__ import annotations
 
-import functools
-
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _paper, units
+from .. import _paper, gas, units
 from .._results import INVALID, Regime
 from .._safe import double_where
 from .._validate import check_finite, check_range, check_shape, is_concrete
 from ..aero import (
+    SurfaceState,
     chavez_schmidt_integrals,
     chavez_schmidt_pressure,
-    panel_state,
     piston_increment,
     plume_map,
     plume_state,
     rotate,
     skin_friction,
-    sqrt_map,
     surface_velocity,
 )
-from ..vehicle import Vehicle, geometry, to_body
+from ..vehicle import Vehicle
+from ._surfaces import Aftbody, Elevator, FlatPanels, Surfaces, _weights, build_surfaces, resolve
 from .base import AbstractModel, Forces
 
 
@@ -57,90 +55,9 @@ ENGINE_KEYS = ("mdot", "capture_height", "thrust", "p_e", "T_e", "M_e", "V_e", "
                "delta_T0", "T0_ratio_to_choking", "phi_choke")
 
 
-N_CHEB = 48  # Chebyshev terms of the mode-shape tables (ours; max error ~1e-13 of max|phi|)
-
-
-@functools.cache
-def _cheb_fit_matrix(K):
-    """Static (K, K) matrix A with c = A @ f(x_j) at the Chebyshev points x_j (NumPy)."""
-    j = np.arange(K)
-    x = np.cos(np.pi * (j + 0.5) / K)
-    T = np.cos(np.outer(np.arange(K), np.arccos(x)))  # T_k(x_j)
-    A = (2.0 / K) * T
-    A[0] *= 0.5
-    return x, A
-
-
-class ModeTable(eqx.Module):
-    """Chebyshev tables of the mode shapes and slopes over 0..L (ours: the beam's analytic
-    basis costs ~100 transcendentals per node and dominated the run time; a degree-47
-    Chebyshev series evaluated by recurrence is exact to ~1e-13 relative and differentiable in
-    the beam parameters through the fit).
-
-    Attributes:
-        c_phi, c_dphi: (N_CHEB, 3) coefficients. length: L [ft].
-    """
-
-    c_phi: jax.Array
-    c_dphi: jax.Array
-    length: jax.Array
-
-    @staticmethod
-    def from_modes(modes):
-        x, A = _cheb_fit_matrix(N_CHEB)
-        L = modes.length
-        dt = modes.coeffs.dtype
-        xi = 0.5 * (jnp.asarray(x, dt) + 1.0) * L
-        A = jnp.asarray(A, dt)
-        return ModeTable(c_phi=A @ modes.phi(xi), c_dphi=A @ modes.dphi(xi), length=L)
-
-    def _T(self, xi):
-        u = 2.0 * xi / self.length - 1.0
-        T = [jnp.ones_like(u), u]
-        for _ in range(2, N_CHEB):
-            T.append(2.0 * u * T[-1] - T[-2])
-        return jnp.stack(T, axis=-1)
-
-    def phi_dphi(self, xi):
-        """(phi, dphi) at xi (n,) -> two (n, 3) arrays."""
-        T = self._T(xi)
-        return T @ self.c_phi, T @ self.c_dphi
-
-    def phi(self, xi):
-        return self.phi_dphi(jnp.atleast_1d(xi))[0]
-
-    def dphi(self, xi):
-        return self.phi_dphi(jnp.atleast_1d(xi))[1]
-
-
 def _cast(tree, dtype):
     return jax.tree_util.tree_map(
         lambda x: x.astype(dtype) if eqx.is_inexact_array(x) else x, tree)
-
-
-def _nodes_on_segment(vehicle, start, tangent_geo, s, W):
-    pos = start[None, :] + s[:, None] * tangent_geo[None, :]
-    body = to_body(vehicle, pos)
-    return dict(xi=pos[:, 0], zeta=pos[:, 1], x=body[:, 0], z=body[:, 1], W=W, s=s)
-
-
-def _loads(nodes, normal, tangent, p, p_inf, dp, tau):
-    """Per-node force vectors (n, 2) [lbf/ft] for steady gauge pressure, piston, friction."""
-    W = nodes["W"][:, None]
-    f_r = -(p - p_inf)[..., None] * normal * W if p is not None else None
-    f_u = -dp[:, None] * normal * W if dp is not None else None
-    f_v = tau[:, None] * tangent * W if tau is not None else None
-    return f_r, f_u, f_v
-
-
-def _sum_fm(nodes, f):
-    if f is None:
-        z = jnp.zeros((), nodes["x"].dtype)
-        return z, z, z
-    Fx = jnp.sum(f[:, 0])
-    Fz = jnp.sum(f[:, 1])
-    M = jnp.sum(nodes["z"] * f[:, 0] - nodes["x"] * f[:, 1])
-    return Fx, Fz, M
 
 
 def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
@@ -158,243 +75,218 @@ def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
     return jnp.where(out, jnp.int32(Regime.OUT_OF_TABLE1_RANGE), jnp.int32(0))
 
 
-def _forces_core(vehicle: Vehicle, modes, table, V, h, alpha, Q, eta, eta_dot, delta_e,
-                 phi) -> Forces:
-    from ..atmosphere import us76, us76_regime
-    from ..propulsion import scramjet_engine
+def _flag(cond, flag):
+    return jnp.where(cond, jnp.int32(flag), jnp.int32(0))
+
+
+class _Inputs(eqx.Module):
+    V: jax.Array
+    h: jax.Array
+    alpha: jax.Array
+    Q: jax.Array
+    eta: jax.Array
+    eta_dot: jax.Array
+    delta_e: jax.Array
+    phi: jax.Array
+
+
+def _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
+    """Inputs in one float dtype, non-finite points replaced by a nominal point (double where,
+    so the valid points' gradients stay clean), and their regime flags."""
+    from ..atmosphere import us76_regime
 
     dtype = jnp.result_type(V, h, alpha, Q, eta, eta_dot, delta_e, phi, jnp.float32)
     V, h, alpha, Q, delta_e, phi = (jnp.asarray(x, dtype) for x in (V, h, alpha, Q, delta_e, phi))
     eta = jnp.asarray(eta, dtype)
     eta_dot = jnp.asarray(eta_dot, dtype)
-    veh = _cast(vehicle, dtype)
-    modes = _cast(modes, dtype)
-    table = _cast(table, dtype)
+    finite = (jnp.all(jnp.isfinite(jnp.stack([V, h, alpha, Q, delta_e, phi])))
+              & jnp.all(jnp.isfinite(eta)) & jnp.all(jnp.isfinite(eta_dot)))
+    regime = _flag(~finite, Regime.NONFINITE_INPUT)
+    nominal = (8000.0, 85000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5)
+    x = _Inputs(*(double_where(finite, v, s) for v, s in
+                  zip((V, h, alpha, Q, eta, eta_dot, delta_e, phi), nominal)))
+    regime = regime | jnp.asarray(us76_regime(x.h), jnp.int32)
+    regime = regime | _table1_flag(x.V, x.alpha, x.delta_e, x.phi, x.eta, x.eta_dot)
+    return x, regime, dtype
+
+
+def _flat_loads(fp: FlatPanels, st, eps, p_inf, eta_dot, Q, opts, T_wall):
+    """Loads of the three flat panels (batched over the leading surface axis).
+
+    Returns dict rigid/unsteady/viscous -> (Fx, Fz, M (3,), N (3, 3)), and the negative-pressure
+    flag of the piston increment."""
+    normal = rotate(fp.normal, eps)
+    tangent = rotate(fp.tangent, eps)
+    out = {"rigid": resolve((st.p - p_inf)[:, None] * fp.G_sum, -normal)}
+    neg_p = jnp.zeros((), bool)
+    if opts.unsteady:
+        w_dot = fp.phi @ eta_dot  # (3, n)
+        slope_rate = fp.dphi @ eta_dot
+        v = surface_velocity(w_dot, slope_rate, fp.offset, fp.x, fp.z,
+                             Q if opts.rigid_rate_piston else None)
+        dp = piston_increment(st.rho[:, None], st.a[:, None], v, normal[:, None, :])
+        neg_p = jnp.any(st.p[:, None] + dp < 0)
+        out["unsteady"] = resolve(jnp.einsum("kn,knc->kc", dp, fp.G), -normal)
+    if opts.viscous:
+        tau, _, _ = skin_friction(st.p[:, None], st.T[:, None], st.M[:, None], st.V[:, None],
+                                  fp.s, T_wall, opts.friction)
+        out["viscous"] = resolve(jnp.einsum("kn,knc->kc", tau, fp.G), tangent)
+    return out, neg_p
+
+
+def _aft_loads(af: Aftbody, p_e, T_e, M_e, p_inf, dtau2, eta_dot, Q, x_cg, opts, T_wall, n):
+    """Loads of the plume-loaded aftbody (closed-form steady force and moment; plume-graded
+    quadrature for N and the piston terms; fixed nodes for friction)."""
+    dtype = p_e.dtype
+    gam = units.GAMMA
+    nrm = rotate(af.normal, dtau2)
+    tng = rotate(af.tangent, dtau2)
+    I0, I1 = chavez_schmidt_integrals(p_e, p_inf, af.L_a)
+    Fx_r = -nrm[0] * I0 / af.cos_a
+    Fz_r = -nrm[1] * I0 / af.cos_a
+    M_r = -((af.z0 * nrm[0] - af.x0 * nrm[1]) * I0 + (-af.tan_a * nrm[0] + nrm[1]) * I1) / af.cos_a
+    # plume-graded nodes in the axial coordinate s_h (their positions move with p_e / p_inf)
+    s_h, W_h = plume_map(af.L_a, p_e / p_inf, n, dtype)
+    W = W_h / af.cos_a
+    xi = af.xi0 + s_h
+    offset = af.z0 - s_h * af.tan_a  # zeta - z_cg (= body z) of the nodes
+    x = x_cg - xi
+    phi, dphi = af.table(xi)
+    G = _weights(W, x, offset, offset, phi, dphi)
+    p = chavez_schmidt_pressure(s_h, p_e, p_inf, af.L_a)
+    _, _, _, N_r = resolve((p - p_inf) @ G, -nrm)
+    out = {"rigid": (Fx_r, Fz_r, M_r, N_r)}
+    neg_p = jnp.zeros((), bool)
+    if opts.unsteady:
+        st = plume_state(p, p_e, T_e, M_e, gam)
+        v = surface_velocity(phi @ eta_dot, dphi @ eta_dot, offset, x, offset,
+                             Q if opts.rigid_rate_piston else None)
+        dp = piston_increment(st.rho, st.a, v, nrm)
+        neg_p = jnp.any(p + dp < 0)
+        out["unsteady"] = resolve(dp @ G, -nrm)
+    if opts.viscous:
+        pf = chavez_schmidt_pressure(af.s_f * af.cos_a, p_e, p_inf, af.L_a)
+        fst = plume_state(pf, p_e, T_e, M_e, gam)
+        tau, _, _ = skin_friction(fst.p, fst.T, fst.M, fst.V, af.s_f, T_wall, opts.friction)
+        out["viscous"] = resolve(tau @ af.G_f, tng)
+    return out, neg_p
+
+
+def _elevator_loads(el: Elevator, st_lo, st_up, angle, opts, T_wall):
+    """Loads of the elevator plate at ``angle`` = delta_e + dtau2 to the body x axis."""
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    n_low = jnp.stack([s, c])  # lower face outward normal, body axes
+    t_body = jnp.stack([-c, s])
+
+    def res(Q0, Q1, d):
+        # node sums Q0 = sum q W, Q1 = sum q W s; x_j = x_h - s_j c, z_j = z_h + s_j s
+        Fx, Fz = d[0] * Q0, d[1] * Q0
+        M = d[0] * (el.z_h * Q0 + s * Q1) - d[1] * (el.x_h * Q0 - c * Q1)
+        return Fx, Fz, M
+
+    dpl = st_lo.p - st_up.p  # both faces: -(p_lo - p_inf) n_low - (p_up - p_inf)(-n_low)
+    out = {"rigid": res(dpl * el.W_sum, dpl * el.Ws_sum, -n_low)}
+    if opts.viscous:
+        tau_l, _, _ = skin_friction(st_lo.p, st_lo.T, st_lo.M, st_lo.V, el.s, T_wall,
+                                    opts.friction)
+        tau_u, _, _ = skin_friction(st_up.p, st_up.T, st_up.M, st_up.V, el.s, T_wall,
+                                    opts.friction)
+        q = (tau_l + tau_u) * el.W
+        out["viscous"] = res(jnp.sum(q), q @ el.s, t_body)
+    return out
+
+
+def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
+    """The physics-based model at one point, as a pipeline of named stages (module docstring)."""
+    from ..atmosphere import us76
+    from ..propulsion._scramjet import _core as engine
+
+    x, regime, dtype = _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
+    veh = _cast(model.vehicle, dtype)
+    sf = _cast(model.surfaces, dtype)
     opts = veh.options
     gam = units.GAMMA
-    n = int(opts.n_nodes)
-
-    # --- regime of the inputs, and safe inputs so the valid-point gradients stay clean --------
-    scalars = jnp.stack([V, h, alpha, Q, delta_e, phi])
-    finite = jnp.all(jnp.isfinite(scalars)) & jnp.all(jnp.isfinite(eta)) & jnp.all(
-        jnp.isfinite(eta_dot))
-    regime = jnp.where(finite, 0, int(Regime.NONFINITE_INPUT)).astype(jnp.int32)
-    V = double_where(finite, V, 8000.0)
-    h = double_where(finite, h, 85000.0)
-    alpha = double_where(finite, alpha, 0.0)
-    Q = double_where(finite, Q, 0.0)
-    delta_e = double_where(finite, delta_e, 0.0)
-    phi = double_where(finite, phi, 0.5)
-    eta = double_where(finite, eta, 0.0)
-    eta_dot = double_where(finite, eta_dot, 0.0)
-    regime = regime | jnp.asarray(us76_regime(h), jnp.int32)
-    regime = regime | _table1_flag(V, alpha, delta_e, phi, eta, eta_dot)
+    zero = jnp.zeros((), dtype)
 
     # --- freestream ---------------------------------------------------------------------------
-    atm = us76(h)
-    p_inf, T_inf, rho_inf, a_inf = atm.p, atm.T, atm.rho, atm.a
-    M_inf = V / a_inf
+    atm = us76(x.h)
+    p_inf, T_inf = atm.p, atm.T
+    M_inf = x.V / atm.a
     subsonic = M_inf <= 1.0
-    regime = regime | jnp.where(subsonic, int(Regime.SUBSONIC), 0).astype(jnp.int32)
+    regime = regime | _flag(subsonic, Regime.SUBSONIC)
     M_inf = double_where(~subsonic, M_inf, 8.0)
-    qbar = 0.5 * rho_inf * V * V
+    qbar = 0.5 * atm.rho * x.V * x.V
 
-    # --- structure: flexible rotations (eqs. 6-7, 28) -----------------------------------------
-    dtau1 = jnp.dot(modes.Phi1, eta)
-    dtau2 = jnp.dot(modes.Phi2, eta)
+    # --- flexible rotations (eqs. 6-7, 28) ----------------------------------------------------
+    dtau1 = jnp.dot(sf.Phi1, x.eta)
+    dtau2 = jnp.dot(sf.Phi2, x.eta)
 
-    geo = geometry(veh)
-    S = geo.surfaces
-
-    # --- steady inviscid states: one vectorised turn for all flat faces -----------------------
-    d_up = veh.tau_1U - alpha - dtau1
-    d_fb = veh.tau_1L + alpha + dtau1
-    d_na = alpha + geo.eps_n
-    d_el = alpha + delta_e + dtau2
-    deltas = jnp.stack([d_up, d_fb, d_na, d_el, -d_el])
-    st = panel_state(M_inf, p_inf, T_inf, deltas, gam)
+    # --- steady inviscid states: one vectorised turn for every flat face ----------------------
+    # upper, forebody, nacelle underside, elevator lower (windward) and upper (leeward) face
+    d_fb = veh.tau_1L + x.alpha + dtau1
+    d_el = x.alpha + x.delta_e + dtau2
+    turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb, x.alpha + sf.eps_n,
+                                       d_el, -d_el]), gamma=gam)
+    st = _surface_states(turns, p_inf, T_inf, gam)
     regime = regime | jnp.bitwise_or.reduce(st.regime)
 
-    # --- engine (paper section 2.3, SPEC 7) ---------------------------------------------------
-    eng = scramjet_engine(M_inf, p_inf, T_inf, d_fb, phi, L_f=veh.L_f,
-                          tau_1L=veh.tau_1L + dtau1, h_i=veh.h_i, A_d=veh.A_d, A_n=veh.A_n,
-                          eta_c=veh.eta_c, f_st=veh.f_st, H_f=veh.H_f, gamma=gam)
-    regime = regime | jnp.asarray(eng.regime, jnp.int32)
-    eng_ok = (jnp.asarray(eng.regime, jnp.int32) & int(INVALID)) == 0
+    # --- engine (paper section 2.3, SPEC 7); the bow shock is the forebody panel's turn -------
+    bow = jax.tree_util.tree_map(lambda a: a[1], turns)
+    eng = engine(M_inf, p_inf, T_inf, d_fb, x.phi, veh.L_f, veh.tau_1L + dtau1, veh.h_i, veh.A_d,
+                 veh.A_n, veh.eta_c, veh.f_st, veh.H_f, jnp.asarray(gam, dtype), bow=bow)
+    eng_regime = jnp.asarray(eng.regime, jnp.int32)
+    regime = regime | eng_regime
+    eng_ok = (eng_regime & int(INVALID)) == 0
     p_e = double_where(eng_ok, eng.p_e, 2.0 * p_inf)
     T_e = double_where(eng_ok, eng.T_e, 2.0 * T_inf)
     M_e = double_where(eng_ok, eng.M_e, 2.0)
-    thrust = eng.thrust
 
-    # --- surface node sets -------------------------------------------------------------------
-    def panel_nodes(name):
-        sf = S[name]
-        tg = (sf["end"] - sf["start"]) / sf["length"]
-        s, W = sqrt_map(sf["length"], n, dtype)
-        return _nodes_on_segment(veh, sf["start"], tg, s, W)
+    # --- surface loads (steady gauge pressure, linear piston increment, skin friction) --------
+    take = lambda a, i: jax.tree_util.tree_map(lambda v: v[i], a)
+    flat, neg_flat = _flat_loads(sf.flat, take(st, slice(0, 3)),
+                                 jnp.stack([dtau1, dtau1, zero]), p_inf, x.eta_dot, x.Q, opts,
+                                 veh.T_wall)
+    aft, neg_aft = _aft_loads(sf.aft, p_e, T_e, M_e, p_inf, dtau2, x.eta_dot, x.Q, veh.x_cg,
+                              opts, veh.T_wall, int(opts.n_nodes))
+    elev = _elevator_loads(sf.elev, take(st, 3), take(st, 4), x.delta_e + dtau2, opts,
+                           veh.T_wall)
 
-    eps = {"upper": dtau1, "forebody": dtau1, "nacelle": jnp.zeros_like(dtau1),
-           "aftbody": dtau2}
-    normal = {k: rotate(S[k]["normal"], eps[k]) for k in eps}
-    tangent = {k: rotate(S[k]["tangent"], eps[k]) for k in eps}
-
-    nodes = {k: panel_nodes(k) for k in ("upper", "forebody", "nacelle")}
-    # aftbody pressure nodes: plume-graded in the axial coordinate s_h
-    r = p_e / p_inf
-    cos_a = jnp.cos(geo.theta_a)
-    tg_a_axial = jnp.stack([jnp.ones_like(cos_a), -jnp.tan(geo.theta_a)])
-    s_h, W_h = plume_map(veh.L_a, r, n, dtype)
-    nodes["aftbody"] = _nodes_on_segment(veh, geo.exit_top, tg_a_axial, s_h, W_h / cos_a)
-    p_aft = chavez_schmidt_pressure(s_h, p_e, p_inf, veh.L_a)
-    aft_state = plume_state(p_aft, p_e, T_e, M_e, gam)
-    # aftbody friction nodes: s = l u^2 along the surface from the nozzle exit
-    tg_a = (S["aftbody"]["end"] - S["aftbody"]["start"]) / S["aftbody"]["length"]
-    s_af, W_af = sqrt_map(S["aftbody"]["length"], n, dtype)
-    fr_aft = _nodes_on_segment(veh, geo.exit_top, tg_a, s_af, W_af)
-
-    states = {
-        "upper": jax.tree_util.tree_map(lambda a: a[0], st),
-        "forebody": jax.tree_util.tree_map(lambda a: a[1], st),
-        "nacelle": jax.tree_util.tree_map(lambda a: a[2], st),
-        "aftbody": aft_state,
-    }
-
-    # --- mode shapes at every node (one evaluation) -------------------------------------------
-    hinge_geo = jnp.stack([veh.x_hinge, veh.z_hinge])
-    order = ("upper", "forebody", "nacelle", "aftbody")
-    # Fixed nodes (geometry only) and the plume-graded aftbody nodes (depend on p_e) are
-    # evaluated separately: under vmap over flight conditions the fixed-node tables then stay
-    # unbatched and are computed once per call, not once per point.
-    fixed = ("upper", "forebody", "nacelle")
-    xi_fix = jnp.concatenate([nodes[k]["xi"] for k in fixed] + [fr_aft["xi"], hinge_geo[:1]])
-    xi_fix = jnp.clip(xi_fix, 0.0, veh.L)
-    phi_f, dphi_f = table.phi_dphi(xi_fix)  # (N, 3) each
-    phi_p, dphi_p = table.phi_dphi(jnp.clip(nodes["aftbody"]["xi"], 0.0, veh.L))
-
-    def split(a_fix, a_plume):
-        out = {k: a_fix[i * n:(i + 1) * n] for i, k in enumerate(fixed)}
-        out["aftbody"] = a_plume
-        out["aftbody_fr"] = a_fix[3 * n:4 * n]
-        out["hinge"] = a_fix[4 * n]
-        return out
-
-    PHI, DPHI = split(phi_f, phi_p), split(dphi_f, dphi_p)
-    WD = {k: v @ eta_dot for k, v in PHI.items()}
-    SR = {k: v @ eta_dot for k, v in DPHI.items()}
-
-    # --- loads per surface --------------------------------------------------------------------
-    Fx = {"rigid": [], "unsteady": [], "viscous": []}
-    Fz = {"rigid": [], "unsteady": [], "viscous": []}
-    Mm = {"rigid": [], "unsteady": [], "viscous": []}
+    # --- per-surface breakdown (SURFACE_NAMES order) and generalised forces (eq. 24) ----------
+    cats = ("rigid", "unsteady", "viscous")
+    arr = {}
     N_gen = jnp.zeros((3,), dtype)
-    neg_p = jnp.zeros((), bool)
-
-    def add(cat, fm):
-        Fx[cat].append(fm[0])
-        Fz[cat].append(fm[1])
-        Mm[cat].append(fm[2])
-
-    def gen(nd, f, phi_n, dphi_n):
-        if f is None:
-            return jnp.zeros((3,), dtype)
-        offset = nd["zeta"] - veh.z_cg
-        return f[:, 1] @ phi_n + (f[:, 0] * offset) @ dphi_n
-
-    for k in order:
-        nd, stt = nodes[k], states[k]
-        p_nodes = jnp.broadcast_to(stt.p, nd["s"].shape)
-        # steady gauge pressure
-        f_r, _, _ = _loads(nd, normal[k], tangent[k], p_nodes, p_inf, None, None)
-        if k == "aftbody":
-            I0, I1 = chavez_schmidt_integrals(p_e, p_inf, veh.L_a)
-            nrm = normal[k]
-            x0 = veh.x_cg - geo.exit_top[0]
-            z0 = geo.exit_top[1] - veh.z_cg
-            tan_a = jnp.tan(geo.theta_a)
-            Fx_r = -nrm[0] * I0 / cos_a
-            Fz_r = -nrm[1] * I0 / cos_a
-            M_r = -((z0 * nrm[0] - x0 * nrm[1]) * I0 + (-tan_a * nrm[0] + nrm[1]) * I1) / cos_a
-            add("rigid", (Fx_r, Fz_r, M_r))
+    for c in cats:
+        if c in flat:
+            fx, fz, m, nf = flat[c]
+            ax, az, am, na = aft[c]
+            N_gen = N_gen + jnp.sum(nf, axis=0) + na
         else:
-            add("rigid", _sum_fm(nd, f_r))
-        N_gen = N_gen + gen(nd, f_r, PHI[k], DPHI[k])
-        # unsteady piston
-        if opts.unsteady:
-            offset = nd["zeta"] - veh.z_cg
-            v = surface_velocity(WD[k], SR[k], offset, nd["x"], nd["z"],
-                                 Q if opts.rigid_rate_piston else None)
-            rho_i = jnp.broadcast_to(stt.rho, nd["s"].shape)
-            a_i = jnp.broadcast_to(stt.a, nd["s"].shape)
-            dp = piston_increment(rho_i, a_i, v, normal[k])
-            neg_p = neg_p | jnp.any(p_nodes + dp < 0)
-            _, f_u, _ = _loads(nd, normal[k], tangent[k], None, p_inf, dp, None)
-            add("unsteady", _sum_fm(nd, f_u))
-            N_gen = N_gen + gen(nd, f_u, PHI[k], DPHI[k])
-        else:
-            add("unsteady", _sum_fm(nd, None))
-        # viscous friction
-        if opts.viscous:
-            if k == "aftbody":
-                fnd = fr_aft
-                pf = chavez_schmidt_pressure(fr_aft["s"] * cos_a, p_e, p_inf, veh.L_a)
-                fst = plume_state(pf, p_e, T_e, M_e, gam)
-                phf, dphf = PHI["aftbody_fr"], DPHI["aftbody_fr"]
-            else:
-                fnd, fst, phf, dphf = nd, stt, PHI[k], DPHI[k]
-            tau, _, _ = skin_friction(fst.p, fst.T, fst.M, fst.V, fnd["s"], veh.T_wall,
-                                      opts.friction)
-            _, _, f_v = _loads(fnd, normal[k], tangent[k], None, p_inf, None, tau)
-            add("viscous", _sum_fm(fnd, f_v))
-            N_gen = N_gen + gen(fnd, f_v, phf, dphf)
-        else:
-            add("viscous", _sum_fm(nd, None))
-
-    # --- elevator: flat plate, windward shock / leeward expansion (both faces) ----------------
-    dp_ang = delta_e + dtau2  # plate angle to the body x axis, trailing edge down
-    t_geo = jnp.stack([jnp.cos(dp_ang), jnp.sin(dp_ang)])
-    n_low = jnp.stack([jnp.sin(dp_ang), jnp.cos(dp_ang)])  # body axes, lower face outward
-    t_body = jnp.stack([-jnp.cos(dp_ang), jnp.sin(dp_ang)])
-    s_e, W_e = sqrt_map(veh.c_e, n, dtype)
-    e_nodes = _nodes_on_segment(veh, hinge_geo, t_geo, s_e, W_e)
-    st_lo = jax.tree_util.tree_map(lambda a: a[3], st)
-    st_up = jax.tree_util.tree_map(lambda a: a[4], st)
-    pl = jnp.broadcast_to(st_lo.p, s_e.shape)
-    pu = jnp.broadcast_to(st_up.p, s_e.shape)
-    f_lo, _, _ = _loads(e_nodes, n_low, t_body, pl, p_inf, None, None)
-    f_upr, _, _ = _loads(e_nodes, -n_low, t_body, pu, p_inf, None, None)
-    fe_r = _sum_fm(e_nodes, f_lo + f_upr)
-    add("rigid", fe_r)
-    add("unsteady", _sum_fm(e_nodes, None))
-    if opts.viscous:
-        tau_l, _, _ = skin_friction(st_lo.p, st_lo.T, st_lo.M, st_lo.V, s_e, veh.T_wall,
-                                    opts.friction)
-        tau_u, _, _ = skin_friction(st_up.p, st_up.T, st_up.M, st_up.V, s_e, veh.T_wall,
-                                    opts.friction)
-        _, _, fv = _loads(e_nodes, n_low, t_body, None, p_inf, None, tau_l + tau_u)
-        fe_v = _sum_fm(e_nodes, fv)
-    else:
-        fe_v = _sum_fm(e_nodes, None)
-    add("viscous", fe_v)
-    Fe_x = fe_r[0] + fe_v[0]
-    Fe_z = fe_r[1] + fe_v[1]
-    d_h = veh.z_hinge - veh.z_cg
-    N_gen = N_gen + Fe_z * PHI["hinge"] + Fe_x * d_h * DPHI["hinge"]
+            fx = fz = m = jnp.zeros((3,), dtype)
+            ax = az = am = zero
+        ex, ez, em = elev.get(c, (zero, zero, zero))
+        arr[c] = tuple(jnp.concatenate([a, jnp.stack([b, e])])
+                       for a, b, e in ((fx, ax, ex), (fz, az, ez), (m, am, em)))
+    el = sf.elev
+    Fe_x = sum(arr[c][0][4] for c in cats)
+    Fe_z = sum(arr[c][1][4] for c in cats)
+    N_gen = N_gen + Fe_z * el.phi_h + Fe_x * el.d_h * el.dphi_h
 
     # --- totals (eq. 17, 23; SPEC 6.4) --------------------------------------------------------
-    arr = {c: (jnp.stack(Fx[c]), jnp.stack(Fz[c]), jnp.stack(Mm[c])) for c in Fx}
-    Fx_t = sum(jnp.sum(arr[c][0]) for c in arr)
-    Fz_t = sum(jnp.sum(arr[c][1]) for c in arr)
-    M_aero = sum(jnp.sum(arr[c][2]) for c in arr)
-    M_thrust = geo.z_thrust * thrust
-    L = Fx_t * jnp.sin(alpha) - Fz_t * jnp.cos(alpha)
-    D = -Fx_t * jnp.cos(alpha) - Fz_t * jnp.sin(alpha)
+    Fx_t = sum(jnp.sum(arr[c][0]) for c in cats)
+    Fz_t = sum(jnp.sum(arr[c][1]) for c in cats)
+    M_aero = sum(jnp.sum(arr[c][2]) for c in cats)
+    thrust = eng.thrust
+    M_thrust = sf.z_thrust * thrust
+    ca, sa = jnp.cos(x.alpha), jnp.sin(x.alpha)
+    L = Fx_t * sa - Fz_t * ca
+    D = -Fx_t * ca - Fz_t * sa
     M = M_aero + M_thrust
 
-    regime = regime | jnp.where(neg_p, int(Regime.NEGATIVE_PRESSURE), 0).astype(jnp.int32)
+    regime = regime | _flag(neg_flat | neg_aft, Regime.NEGATIVE_PRESSURE)
     bad = (regime & int(INVALID)) != 0
 
-    def nanify(x):
-        return jnp.where(bad, jnp.nan, x) if eqx.is_inexact_array(x) else x
+    def nanify(v):
+        return jnp.where(bad, jnp.nan, v) if eqx.is_inexact_array(v) else v
 
     extras = {
         "Fx": Fx_t, "Fz": Fz_t, "M_aero": M_aero, "M_thrust": M_thrust,
@@ -417,13 +309,26 @@ def _forces_core(vehicle: Vehicle, modes, table, V, h, alpha, Q, eta, eta_dot, d
                   regime=regime, extras=extras)
 
 
+def _surface_states(tr, p_inf, T_inf, gamma) -> SurfaceState:
+    """Edge states of the turned freestream (what `aero.panel_state` returns, from a turn that
+    is shared with the engine's bow shock)."""
+    p = p_inf * tr.p_ratio
+    T = T_inf * tr.T_ratio
+    a = jnp.sqrt(gamma * units.R_AIR * T)
+    return SurfaceState(p=p, T=T, rho=p / (units.R_AIR * T), a=a, M=tr.M2, V=tr.M2 * a,
+                        regime=jnp.asarray(tr.regime, jnp.int32))
+
+
 _core_jit = eqx.filter_jit(_forces_core)
 
 
-def _vehicle_modes(vehicle):
+@eqx.filter_jit
+def _build(vehicle):
+    """Modes and precomputed surfaces of a vehicle (one compiled program per vehicle options)."""
     from ..structure import modes
 
-    return modes(vehicle.beam, 3)
+    md = modes(vehicle.beam, 3)
+    return md, build_surfaces(vehicle, md)
 
 
 def _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
@@ -481,35 +386,38 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
 
 @eqx.filter_jit
 def _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
-    md = _vehicle_modes(vehicle)
-    return _forces_core(vehicle, md, ModeTable.from_modes(md), V, h, alpha, Q, eta, eta_dot,
+    md, sf = _build(vehicle)
+    return _forces_core(PhysicsModel(vehicle, _parts=(md, sf)), V, h, alpha, Q, eta, eta_dot,
                         delta_e, phi)
 
 
 class PhysicsModel(AbstractModel):
     """The physics-based model as an `AbstractModel` (n_modes = 3).
 
-    The modes are computed once in ``__init__`` from ``vehicle.beam`` (cheap), so building the
-    model inside a traced function keeps gradients w.r.t. the beam parameters.
+    ``__init__`` computes, once, everything that depends only on the vehicle: the beam's modes
+    and the `jaxhsv.models._surfaces.Surfaces` (panel normals, quadrature nodes, mode shapes at
+    the nodes and the load weights). They are arrays built by JAX operations from the vehicle's
+    fields, so building the model inside a traced function keeps gradients w.r.t. every vehicle
+    parameter. Change a parameter by building a new model from the changed vehicle (an
+    ``eqx.tree_at`` on ``model.vehicle`` would leave the precomputed fields stale).
 
     Attributes:
         vehicle: the `Vehicle`.
         modes: `jaxhsv.structure.Modes` of its beam.
-        table: `ModeTable` (Chebyshev tables of phi, phi' built from ``modes``).
+        surfaces: `jaxhsv.models._surfaces.Surfaces` (vehicle-only precomputation).
     """
 
     vehicle: Vehicle
     modes: eqx.Module
-    table: ModeTable
+    surfaces: Surfaces
     n_modes = 3
 
-    def __init__(self, vehicle: Vehicle):
+    def __init__(self, vehicle: Vehicle, _parts=None):
         if not isinstance(vehicle, Vehicle):
             raise ValueError(
                 f"vehicle must be a jaxhsv.vehicle.Vehicle; got {type(vehicle).__name__}")
         self.vehicle = vehicle
-        self.modes = _vehicle_modes(vehicle)
-        self.table = ModeTable.from_modes(self.modes)
+        self.modes, self.surfaces = _build(vehicle) if _parts is None else _parts
 
     @property
     def mass(self):
@@ -539,5 +447,4 @@ class PhysicsModel(AbstractModel):
     def forces(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
         """Forces at one point; see `physics_forces` for units, ranges and outputs."""
         _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
-        return _core_jit(self.vehicle, self.modes, self.table, V, h, alpha, Q, eta, eta_dot,
-                         delta_e, phi)
+        return _core_jit(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi)

@@ -153,7 +153,11 @@ def _bow(M_inf, delta_fb, gamma):
     return t, t.beta
 
 
-def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma):
+def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma,
+          bow=None):
+    """The engine chain; ``bow`` is an optional `jaxhsv.gas.TurnResult` of the freestream turned
+    by ``delta_fb`` that the caller has already computed (the physics-based model's forebody
+    panel is exactly that turn), so the model's graph holds one copy of it, not two."""
     args = (M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma)
     dtype = jnp.result_type(*args)
     if not jnp.issubdtype(dtype, jnp.floating):
@@ -200,7 +204,10 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     T0_inf, p0_inf, rho_inf, V_inf = state(M_inf, p_inf, T_inf)
 
     # --- station 1: bow shock / expansion over the forebody -----------------------------------
-    bow, beta_w = _bow(M_inf, delta_fb, gamma)
+    if bow is None:
+        bow, beta_w = _bow(M_inf, delta_fb, gamma)
+    else:
+        beta_w = bow.beta
     regime = regime | bow.regime.astype(jnp.int32)
     M1 = bow.M2
     ok1 = jnp.isfinite(M1) & (M1 > 1.0)

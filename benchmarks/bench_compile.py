@@ -1,0 +1,188 @@
+"""Compile budget of every public program (issue 10; STYLE "Compile budget").
+
+For each program -- the physics-model forces at one point, ``jacfwd`` of all of them, the trim,
+the linearisation, one rollout step, a 200-step rollout and its gradient, a database chunk --
+this measures in a *fresh process* with the persistent compilation cache off:
+
+- jaxpr equations (counted recursively through sub-jaxprs) and StableHLO lines,
+- trace, lower and XLA compile seconds (``jax.jit(f).trace(...).lower().compile()``),
+- the run time (best of N after a warm-up call) and the process's peak RSS.
+
+Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.bench_compile``).
+Each program is a separate child process (``--child NAME``) so its peak RSS and its cold compile
+are its own. There is no baseline to take a ratio against in the same run: the "before" column
+in docs/performance.md is the measurement of the previous code, named there with its commit.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+
+PROGRAMS = ("forces", "jacfwd_forces", "trim", "linearize", "simulate_step", "rollout_200",
+            "rollout_200_grad", "database_chunk")
+
+#: Issue 10 targets (seconds of XLA compile; None = no target for that program).
+COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "rollout_200_grad": 10.0}
+
+
+def _count_eqns(jaxpr):
+    import jax
+
+    n = 0
+    for eqn in jaxpr.eqns:
+        n += 1
+        for sub in jax.core.jaxprs_in_params(eqn.params):
+            n += _count_eqns(sub)
+    return n
+
+
+def _programs(name):
+    """(jitted function, args, n points per call) for a program name."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxhsv.analysis import trim
+    from jaxhsv.analysis._trim import TrimBounds, _make_solver, _trim_core, default_tol
+    from jaxhsv.dynamics import eom_jacobian, simulate
+    from jaxhsv.models.fpm import PhysicsModel
+    from jaxhsv.vehicle import calibrated_vehicle
+
+    model = PhysicsModel(calibrated_vehicle())
+    z3 = jnp.zeros(3)
+    pt = (jnp.float64(7847.64), jnp.float64(85000.0), jnp.float64(0.01), jnp.float64(0.0),
+          z3 + 0.01, z3 + 0.01, jnp.float64(0.14), jnp.float64(0.52))
+
+    def forces(V, h, a, Q, e, ed, d, p):
+        f = model.forces(V, h, a, Q, e, ed, d, p)
+        return f.L, f.D, f.T, f.M, f.N, f.regime
+
+    if name == "forces":
+        return jax.jit(forces), pt, 1
+    if name == "jacfwd_forces":
+        def jf(V, h, a, Q, e, ed, d, p):
+            z = jnp.concatenate([jnp.stack([V, a, Q, d, p]), e, ed])
+
+            def g(z):
+                f = model.forces(z[0], h, z[1], z[2], z[5:8], z[8:11], z[3], z[4])
+                return jnp.concatenate([jnp.stack([f.L, f.D, f.T, f.M]), f.N])
+            return jax.jacfwd(g)(z)
+        return jax.jit(jf), pt, 1
+    if name == "trim":
+        lo, hi = TrimBounds().arrays()
+        V = jnp.float64(7847.64)
+        h = jnp.float64(85000.0)
+        g = jnp.full((6,), jnp.nan)
+        return _arrays_jit(lambda m, V, h, g: _trim_core.__wrapped__(
+            m, V, h, g, lo, hi, _make_solver(None), 100, default_tol(jnp.float64)),
+            (model, V, h, g))
+    tr = trim(model, mach=8.0, altitude=85000.0)
+    x0, u0 = tr.x, tr.u
+    if name == "linearize":
+        return _arrays_jit(eom_jacobian, (model, x0, u0))
+    if name in ("simulate_step", "rollout_200", "rollout_200_grad"):
+        n_steps = 1 if name == "simulate_step" else 200
+
+        def roll(de):
+            r = simulate(model, x0, 0.01 * n_steps, dt=0.01,
+                         inputs=u0 + jnp.stack([de, jnp.zeros_like(de)]))
+            return r.xs
+        if name == "rollout_200_grad":
+            loss = lambda de: jnp.sum(roll(de)[-1, :5] ** 2)
+            return jax.jit(jax.grad(loss)), (jnp.float64(0.001),), 1
+        return jax.jit(roll), (jnp.float64(0.001),), 1
+    if name == "database_chunk":
+        from jaxhsv.data import design as dsg
+        from jaxhsv.data.generate import _setup
+
+        design = dsg.table1(method="halton", seed=0)
+        n = 4096
+        _, _, _, runner = _setup(model, design, n, n, None, None, None, None)
+        pts = design.points(n, 0, n)
+        x = jax.device_put(runner._design_arrays(pts, n), runner.batch)
+        return runner._jit, (runner.params, x), n
+    raise ValueError(name)
+
+
+def child(name, repeat=5):
+    import resource
+
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    fn, args, npts = _programs(name)
+    t0 = time.perf_counter()
+    traced = fn.trace(*args)
+    t1 = time.perf_counter()
+    lowered = traced.lower()
+    t2 = time.perf_counter()
+    compiled = lowered.compile()
+    t3 = time.perf_counter()
+    jax.block_until_ready(compiled(*args))
+    best = float("inf")
+    for _ in range(repeat):
+        s = time.perf_counter()
+        jax.block_until_ready(compiled(*args))
+        best = min(best, time.perf_counter() - s)
+    cost = compiled.cost_analysis()
+    if isinstance(cost, list):
+        cost = cost[0] if cost else {}
+    flops = float(cost.get("flops", float("nan"))) if cost else float("nan")
+    return {
+        "name": name,
+        "jaxpr_eqns": _count_eqns(traced.jaxpr.jaxpr),
+        "stablehlo_lines": len(lowered.as_text().splitlines()),
+        "trace_s": t1 - t0,
+        "lower_s": t2 - t1,
+        "compile_s": t3 - t2,
+        "run_s": best,
+        "n": npts,
+        "flops_per_call": flops,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+
+
+def _arrays_jit(f, args):
+    """``jax.jit`` of ``f`` with every array leaf of ``args`` (the model included) a traced
+    argument and the rest static, as ``eqx.filter_jit`` compiles it in the library."""
+    import equinox as eqx
+    import jax
+
+    dyn, static = eqx.partition(args, eqx.is_array)
+    return jax.jit(lambda d: f(*eqx.combine(d, static))), (dyn,), 1
+
+
+def run(quick: bool = False):
+    rows = []
+    names = PROGRAMS if not quick else ("forces", "jacfwd_forces", "trim")
+    env = dict(os.environ, JAX_ENABLE_X64="1", JAXHSV_CACHE_DIR="off")
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    for name in names:
+        p = subprocess.run([sys.executable, "-m", "benchmarks.bench_compile", "--child", name],
+                           capture_output=True, text=True, env=env,
+                           cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        if p.returncode != 0:
+            rows.append({"name": name, "error": p.stderr.strip().splitlines()[-1:]})
+            continue
+        row = json.loads(p.stdout.strip().splitlines()[-1])
+        tgt = COMPILE_TARGETS.get(name)
+        row["target"] = None if tgt is None else f"compile <= {tgt} s"
+        row["meets_target"] = None if tgt is None else bool(row["compile_s"] <= tgt)
+        row["load_avg_1min"] = os.getloadavg()[0]
+        rows.append(row)
+        print(f"  {name:18s} eqns {row['jaxpr_eqns']:6d}  hlo {row['stablehlo_lines']:6d}  "
+              f"trace {row['trace_s']:.2f}  lower {row['lower_s']:.2f}  "
+              f"compile {row['compile_s']:.2f} s  run {row['run_s'] * 1e3:.3f} ms  "
+              f"rss {row['peak_rss_mb']:.0f} MB", flush=True)
+    return rows
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--child":
+        os.environ.setdefault("JAX_ENABLE_X64", "1")
+        print(json.dumps(child(sys.argv[2])))
+    else:
+        rows = run(quick="--quick" in sys.argv)
+        print(json.dumps(rows, indent=1))

@@ -1,0 +1,276 @@
+"""Surfaces of the physics-based model, with everything that depends only on the vehicle
+precomputed once per model instance (issue 10; STYLE "Whatever depends only on the vehicle is
+computed once per model instance").
+
+Every surface load here is a *load density* q_j at quadrature nodes j acting along a fixed
+direction d (per unit q): the force at a node is q_j d W_j. For a pressure, q = p - p_inf (or
+the piston increment dp) and d = -n (n the outward normal); for skin friction, q = tau_w and
+d = t (the aft tangent). All a surface needs to resolve such a load into body forces, the
+pitching moment about the CG and the generalised forces (virtual work, eq. 24) are nine weighted
+sums of q over the nodes, with the vehicle-only weights
+
+    G_j = W_j * [1, z_j, x_j, phi_1..3(xi_j), d_j phi'_1..3(xi_j)]      (9 columns)
+
+(x_j, z_j body-axis position relative to the CG, d_j = zeta_j - z_cg the offset below the
+beam axis): S = sum_j q_j G_j, then (``resolve``)
+
+    F_x = d_x S_0,  F_z = d_z S_0,  M = d_x S_1 - d_z S_2,  N = d_z S_3:6 + d_x S_6:9.
+
+A uniform load (the steady pressure on a flat panel) needs only q times the column sums of G, so
+the node sums of the old per-node code collapse to moments computed once. Only the plume-loaded
+aftbody, whose quadrature nodes move with the exit-pressure ratio, evaluates mode shapes per
+flight condition (a Chebyshev table over the aftbody's stations).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..aero import sqrt_map
+from ..vehicle import geometry, to_body
+
+
+#: Order of the flat panels in `FlatPanels` arrays.
+FLAT_NAMES = ("upper", "forebody", "nacelle")
+
+N_CHEB_AFT = 32  # Chebyshev terms of the aftbody mode table (ours: 1e-14 of max|phi| and of
+# max|phi'| on [L_f + L_n, L] for the calibrated beam; 24 terms give 1e-11, measured in
+# tests/test_fpm_kernel.py against the beam's own basis)
+
+
+def resolve(S, d):
+    """Body forces, moment and generalised forces of a load from its node sums.
+
+    Args:
+        S: (..., 9) weighted sums of the load density (module docstring).
+        d: (..., 2) direction of the force per unit load density, body axes (x fwd, z down).
+
+    Returns:
+        (F_x [lbf/ft], F_z [lbf/ft], M [lbf ft/ft], N (..., 3)).
+    """
+    dx, dz = d[..., 0], d[..., 1]
+    Fx = dx * S[..., 0]
+    Fz = dz * S[..., 0]
+    M = dx * S[..., 1] - dz * S[..., 2]
+    N = dz[..., None] * S[..., 3:6] + dx[..., None] * S[..., 6:9]
+    return Fx, Fz, M, N
+
+
+def _weights(W, x, z, offset, phi, dphi):
+    """G (..., n, 9) of the module docstring."""
+    cols = jnp.concatenate(
+        [jnp.stack([W, W * z, W * x], -1), W[..., None] * phi,
+         (W * offset)[..., None] * dphi], axis=-1)
+    return cols
+
+
+@functools.cache
+def _cheb_fit_matrix(K):
+    """Chebyshev points x_j (K,) and the (K, K) matrix A with c = A @ f(x_j) (NumPy, static)."""
+    j = np.arange(K)
+    x = np.cos(np.pi * (j + 0.5) / K)
+    T = np.cos(np.outer(np.arange(K), np.arccos(x)))
+    A = (2.0 / K) * T
+    A[0] *= 0.5
+    return x, A
+
+
+class ChebTable(eqx.Module):
+    """Chebyshev series of the mode shapes and slopes on [a, b] (ours).
+
+    Attributes:
+        coeffs: (K, 6) coefficients of (phi_1..3, phi'_1..3). a, b: interval [ft].
+    """
+
+    coeffs: jax.Array
+    a: jax.Array
+    b: jax.Array
+
+    @staticmethod
+    def fit(modes, a, b, K):
+        x, A = _cheb_fit_matrix(K)
+        dt = modes.coeffs.dtype
+        xi = a + 0.5 * (jnp.asarray(x, dt) + 1.0) * (b - a)
+        f = jnp.concatenate([modes.phi(xi), modes.dphi(xi)], axis=-1)
+        return ChebTable(coeffs=jnp.asarray(A, dt) @ f, a=a, b=b)
+
+    def __call__(self, xi):
+        """(phi, phi') at xi (n,) -> two (n, 3) arrays."""
+        v = chebyshev_T(2.0 * (xi - self.a) / (self.b - self.a) - 1.0,
+                        self.coeffs.shape[0]) @ self.coeffs
+        return v[..., :3], v[..., 3:]
+
+
+def chebyshev_T(u, K):
+    """T_0..T_{K-1} at u (n,) -> (n, K), u clipped to [-1, 1].
+
+    Built by doubling, T_{m+i} = 2 T_m T_i - T_{m-i} (i = 1..m), so the whole table is
+    log2(K) vectorised steps instead of a K-step scalar recurrence: the same few flops per
+    entry, but a graph whose size does not grow with K (the unrolled recurrence cost 3 s of XLA
+    compile in the trim's Jacobian; issue 10). Errors stay at the recurrence's level (|T| <= 1).
+    """
+    u = jnp.clip(u, -1.0, 1.0)[..., None]
+    T = jnp.concatenate([jnp.ones_like(u), u], axis=-1)  # T_0, T_1
+    while T.shape[-1] < K:
+        m = T.shape[-1] - 1
+        T = jnp.concatenate([T, 2.0 * T[..., m:m + 1] * T[..., 1:] - T[..., m - 1::-1]], axis=-1)
+    return T[..., :K]
+
+
+class FlatPanels(eqx.Module):
+    """The three flat, uniformly loaded panels (upper, forebody, nacelle), stacked (3, ...).
+
+    Attributes:
+        normal, tangent: (3, 2) outward normal and aft tangent of the rigid panel, body axes.
+        s: (3, n) running length from the leading edge [ft] (friction).
+        x, z: (3, n) node positions relative to the CG, body axes [ft].
+        offset: (3, n) zeta - z_cg [ft].
+        phi, dphi: (3, n, 3) mode shapes and slopes at the nodes.
+        G: (3, n, 9) load weights; G_sum: (3, 9) their sums (uniform loads).
+    """
+
+    normal: jax.Array
+    tangent: jax.Array
+    s: jax.Array
+    x: jax.Array
+    z: jax.Array
+    offset: jax.Array
+    phi: jax.Array
+    dphi: jax.Array
+    G: jax.Array
+    G_sum: jax.Array
+
+
+class Elevator(eqx.Module):
+    """The all-moving elevator: a flat plate hinged at its leading edge, both faces wetted.
+
+    Its nodes rotate with the plate, so positions are formed per point from the hinge and the
+    running length: x_j = x_h - s_j cos(a), z_j = z_h + s_j sin(a), a = delta_e + dtau2.
+
+    Attributes:
+        s, W: (n,) running length from the hinge [ft] and weights [ft].
+        W_sum, Ws_sum: sum W, sum W s (exact: c_e, c_e^2/2).
+        x_h, z_h: hinge relative to the CG, body axes [ft]. d_h: z_hinge - z_cg [ft].
+        phi_h, dphi_h: (3,) mode shape and slope at the hinge station.
+    """
+
+    s: jax.Array
+    W: jax.Array
+    W_sum: jax.Array
+    Ws_sum: jax.Array
+    x_h: jax.Array
+    z_h: jax.Array
+    d_h: jax.Array
+    phi_h: jax.Array
+    dphi_h: jax.Array
+
+
+class Aftbody(eqx.Module):
+    """The plume-loaded aftbody (Chavez-Schmidt pressure, SPEC 6.1).
+
+    Pressure nodes are plume-graded per flight condition (``aero.plume_map``); friction nodes
+    are fixed (``aero.sqrt_map`` along the surface).
+
+    Attributes:
+        normal, tangent: (2,) rigid outward normal and aft tangent, body axes.
+        L_a: axial length [ft]. cos_a, tan_a: of the surface angle theta_a to the body axis.
+        xi0, zeta0: nozzle-exit top (the surface's leading edge), geometry frame [ft].
+        x0, z0: x_cg - xi0 and zeta0 - z_cg [ft] (the closed-form moment's arms).
+        table: `ChebTable` of the modes on [xi0, L].
+        s_f: (n,) friction running lengths [ft]; G_f: (n, 9) friction load weights.
+    """
+
+    normal: jax.Array
+    tangent: jax.Array
+    L_a: jax.Array
+    cos_a: jax.Array
+    tan_a: jax.Array
+    xi0: jax.Array
+    zeta0: jax.Array
+    x0: jax.Array
+    z0: jax.Array
+    table: ChebTable
+    s_f: jax.Array
+    G_f: jax.Array
+
+
+class Surfaces(eqx.Module):
+    """Everything the per-point model needs that depends only on the vehicle.
+
+    Attributes:
+        flat: `FlatPanels`. aft: `Aftbody`. elev: `Elevator`.
+        Phi1, Phi2: (3,) mode slopes at the nose and tail (eq. 28).
+        eps_n: nacelle underside slope [rad]. z_thrust: thrust line below the CG [ft].
+    """
+
+    flat: FlatPanels
+    aft: Aftbody
+    elev: Elevator
+    Phi1: jax.Array
+    Phi2: jax.Array
+    eps_n: jax.Array
+    z_thrust: jax.Array
+
+
+def _segment(vehicle, start, tangent_geo, s):
+    pos = start[None, :] + s[:, None] * tangent_geo[None, :]
+    body = to_body(vehicle, pos)
+    return pos[:, 0], pos[:, 1], body[:, 0], body[:, 1]
+
+
+def build_surfaces(vehicle, modes) -> Surfaces:
+    """Precompute `Surfaces` for ``vehicle`` with its ``modes`` (pure, differentiable)."""
+    dt = modes.coeffs.dtype
+    n = int(vehicle.options.n_nodes)
+    geo = geometry(vehicle)
+    S = geo.surfaces
+    L = vehicle.L
+
+    def modes_at(xi):
+        xi = jnp.clip(xi, 0.0, L)
+        return modes.phi(xi), modes.dphi(xi)
+
+    def panel(name):
+        sf = S[name]
+        tg = (sf["end"] - sf["start"]) / sf["length"]
+        s, W = sqrt_map(sf["length"], n, dt)
+        xi, zeta, x, z = _segment(vehicle, sf["start"], tg, s)
+        phi, dphi = modes_at(xi)
+        off = zeta - vehicle.z_cg
+        return dict(normal=sf["normal"], tangent=sf["tangent"], s=s, x=x, z=z, offset=off,
+                    phi=phi, dphi=dphi, G=_weights(W, x, z, off, phi, dphi))
+
+    parts = [panel(k) for k in FLAT_NAMES]
+    flat = {k: jnp.stack([p[k] for p in parts]) for k in parts[0]}
+    flat = FlatPanels(G_sum=jnp.sum(flat["G"], axis=1), **flat)
+
+    # aftbody
+    sa = S["aftbody"]
+    tg_a = (sa["end"] - sa["start"]) / sa["length"]
+    s_f, W_f = sqrt_map(sa["length"], n, dt)
+    xi_f, zeta_f, x_f, z_f = _segment(vehicle, geo.exit_top, tg_a, s_f)
+    phi_f, dphi_f = modes_at(xi_f)
+    off_f = zeta_f - vehicle.z_cg
+    table = ChebTable.fit(modes, geo.exit_top[0], L, N_CHEB_AFT)
+    aft = Aftbody(
+        normal=sa["normal"], tangent=sa["tangent"], L_a=vehicle.L_a,
+        cos_a=jnp.cos(geo.theta_a), tan_a=jnp.tan(geo.theta_a),
+        xi0=geo.exit_top[0], zeta0=geo.exit_top[1],
+        x0=vehicle.x_cg - geo.exit_top[0], z0=geo.exit_top[1] - vehicle.z_cg,
+        table=table, s_f=s_f, G_f=_weights(W_f, x_f, z_f, off_f, phi_f, dphi_f))
+
+    # elevator
+    s_e, W_e = sqrt_map(vehicle.c_e, n, dt)
+    phi_h, dphi_h = modes_at(jnp.atleast_1d(vehicle.x_hinge))
+    elev = Elevator(
+        s=s_e, W=W_e, W_sum=jnp.sum(W_e), Ws_sum=jnp.sum(W_e * s_e),
+        x_h=vehicle.x_cg - vehicle.x_hinge, z_h=vehicle.z_hinge - vehicle.z_cg,
+        d_h=vehicle.z_hinge - vehicle.z_cg, phi_h=phi_h[0], dphi_h=dphi_h[0])
+
+    return Surfaces(flat=flat, aft=aft, elev=elev, Phi1=modes.Phi1, Phi2=modes.Phi2,
+                    eps_n=geo.eps_n, z_thrust=geo.z_thrust)

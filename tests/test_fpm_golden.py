@@ -1,0 +1,129 @@
+"""Golden outputs of the physics-based model (issue 10: "results must not change").
+
+``tests/data/golden_fpm.npz`` was written by ``scripts/freeze_golden.py`` with the code *before*
+the restructuring (commit 9070b43): forces, moment, N, the regime codes and every extra at 116
+points (64 random over the Table 1 ranges with eta, eta_dot non-zero, the rest next to the
+shock/expansion switches of the upper surface, nacelle and elevator faces, thermal choking,
+elevator shock detachment and the low-Mach detached/unstart cases), the Table 7 trim, A and B
+there, and a 64-sample database.
+
+``tests/data/golden_fpm_cheb96.npz`` is the same script on the same old code with one change:
+its mode-shape table refined from 48 to 96 Chebyshev terms. The restructured model evaluates the
+modes at the fixed panel nodes exactly (once per vehicle) and on the aftbody from a 32-term table
+of that segment alone; the old 48-term table over the whole body had an error of ~1e-9 of the
+mode slopes, which is visible (up to ~4e-7 relative) in the unsteady piston forces and in N. The
+refined old rule converges to the new values (agreement ~1e-12): the difference is the old
+table's own truncation error, not a change of the model.
+
+These are regression goldens (labelled as such); the physics is checked independently in
+test_fpm.py, test_propulsion.py and the gas tests.
+"""
+
+import os
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxhsv.analysis import linearize, trim
+from jaxhsv.models.fpm import PhysicsModel
+from jaxhsv.vehicle import calibrated_vehicle
+
+
+HERE = os.path.join(os.path.dirname(__file__), "data")
+OLD = np.load(os.path.join(HERE, "golden_fpm.npz"))
+REFINED = np.load(os.path.join(HERE, "golden_fpm_cheb96.npz"))
+INPUTS = ("V", "h", "alpha", "Q", "eta", "eta_dot", "delta_e", "phi")
+RTOL = 1e-10  # issue 10
+
+# Quantities that carry the old 48-term mode table's truncation error (module docstring).
+TABLE_SENSITIVE = {"f_N", "x_Fx_unsteady", "x_Fz_unsteady", "x_M_unsteady"}
+
+
+def rel_err(new, old):
+    """Max |new - old| / max(|old|, 1e-3 max|old|) over finite entries; the NaN patterns must
+    be equal (the floor keeps entries that are zero by construction from dominating)."""
+    new, old = np.asarray(new, float), np.asarray(old, float)
+    assert new.shape == old.shape
+    assert np.array_equal(np.isnan(new), np.isnan(old)), "NaN pattern differs"
+    ok = ~np.isnan(old)
+    if not ok.any():
+        return 0.0
+    scale = np.max(np.abs(old[ok]))
+    d = np.abs(new[ok] - old[ok]) / np.maximum(np.abs(old[ok]), 1e-3 * scale + 1e-300)
+    return float(np.max(d))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return PhysicsModel(calibrated_vehicle())
+
+
+@pytest.fixture(scope="module")
+def forces(model):
+    fn = jax.jit(jax.vmap(lambda V, h, a, Q, e, ed, d, p: model.forces(V, h, a, Q, e, ed, d, p)))
+    return fn(*(jnp.asarray(OLD[f"in_{k}"]) for k in INPUTS))
+
+
+def _outputs(f):
+    out = {f"f_{k}": getattr(f, k) for k in ("L", "D", "T", "M", "N")}
+    out.update({f"x_{k}": v for k, v in f.extras.items()})
+    return out
+
+
+def test_golden_inputs_are_the_same_points():
+    for k in INPUTS:
+        np.testing.assert_array_equal(OLD[f"in_{k}"], REFINED[f"in_{k}"])
+
+
+def test_regime_codes_unchanged(forces):
+    np.testing.assert_array_equal(np.asarray(forces.regime), OLD["f_regime"])
+    # the golden set really covers the regime switches it claims to
+    flags = set(np.unique(OLD["f_regime"]).tolist())
+    assert {258, 264, 274} <= flags  # detached, choking, unstart (+ out-of-Table-1 bit)
+
+
+def test_forces_match_refined_golden(forces):
+    errs = {k: rel_err(v, REFINED[k]) for k, v in _outputs(forces).items()}
+    bad = {k: e for k, e in errs.items() if not e <= RTOL}
+    assert not bad, bad
+
+
+def test_forces_match_original_golden(forces):
+    """Everything but the table-sensitive quantities matches the unmodified old code to 1e-10;
+    those differ from it by the old table's error, as the refined old code does."""
+    for k, v in _outputs(forces).items():
+        e = rel_err(v, OLD[k])
+        if k in TABLE_SENSITIVE:
+            e_old_rule = rel_err(REFINED[k], OLD[k])
+            assert e <= 1e-6 and e == pytest.approx(e_old_rule, rel=0.05, abs=1e-11), (k, e)
+        else:
+            assert e <= RTOL, (k, e)
+
+
+def test_table7_trim_and_jacobians_match_golden(model):
+    tr = trim(model, mach=8.0, altitude=85000.0, throw=True)
+    assert rel_err(tr.unknowns, REFINED["trim_unknowns"]) <= RTOL
+    ss = linearize(model, tr)
+    for k in ("A", "B"):
+        new, ref = np.asarray(getattr(ss, k)), REFINED[k]
+        # entrywise, relative to the entry or to 1e-6 of its row/column scale
+        row = np.max(np.abs(ref), axis=1, keepdims=True)
+        col = np.max(np.abs(ref), axis=0, keepdims=True)
+        floor = 1e-6 * np.sqrt(row * col) + 1e-300
+        assert np.max(np.abs(new - ref) / np.maximum(np.abs(ref), floor)) <= RTOL, k
+        # the trim's own last-iteration Jacobians are the same numbers
+        np.testing.assert_allclose(np.asarray(getattr(tr, k)), new, rtol=1e-12, atol=0)
+
+
+def test_database_matches_golden(model):
+    from jaxhsv.data import design as dsg
+    from jaxhsv.data.generate import generate
+
+    db = generate(model, dsg.table1(method="halton", seed=7), 64, chunk_size=64)
+    for k, v in db.arrays.items():
+        if k == "regime":
+            np.testing.assert_array_equal(v, REFINED["db_regime"])
+        else:
+            assert rel_err(v, REFINED[f"db_{k}"]) <= RTOL, k
