@@ -18,7 +18,9 @@ def plot_mode_shapes(modes, path, *, title=None, n_points=201):
         ``pathlib.Path`` of the saved figure.
 
     Shapes are the mass-normalised phi_i [(slug/ft)^-1/2], positive down (SPEC §1), with
-    phi_i(0) > 0; xi is measured from the nose [ft]. Source: paper Figure 3, §3.1.
+    phi_i(0) > 0; xi is measured from the nose [ft]. The normalisation uses the mass per unit
+    length and unit span (slug/ft²), so eta_i is in (slug·ft)^1/2 and phi_i eta_i in ft.
+    Source: paper Figure 3, §3.1.
     """
     if int(n_points) < 2:
         raise ValueError(f"n_points={n_points} is outside the valid range [2, inf)")
@@ -27,7 +29,7 @@ def plot_mode_shapes(modes, path, *, title=None, n_points=201):
     xi = np.linspace(0.0, length, int(n_points))
     phi = np.asarray(modes.phi(xi))
     omega = np.asarray(modes.omega)
-    fig, ax = plt.subplots(figsize=(8, 4.2))
+    fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
     for i in range(phi.shape[-1]):
         ax.plot(
             xi, phi[:, i], lw=2, label=rf"mode {i + 1}: $\omega_{i + 1}$ = {omega[i]:.4f} rad/s"
@@ -35,10 +37,13 @@ def plot_mode_shapes(modes, path, *, title=None, n_points=201):
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlim(0.0, length)
     ax.set_xlabel(r"distance from the nose $\xi$ [ft]")
-    ax.set_ylabel(r"mode shape $\varphi_i(\xi)$ [(slug/ft)$^{-1/2}$], positive down")
-    ax.set_title(title or "Elastic mode shapes of the free-free beam (mass-normalised)")
+    ax.set_ylabel(r"$\varphi_i(\xi)$ [(slug/ft)$^{-1/2}$], positive down")
+    ax.set_title(
+        title or "Elastic mode shapes of the free-free beam (mass-normalised)", fontsize=11
+    )
     ax.grid(alpha=0.3)
-    ax.legend(loc="best")
+    # below the axes: inside, the legend covered modes 2-3 aft of xi = 60 ft (issue 14)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=9, frameon=False)
     try:
         return _save_atomic(fig, path)
     finally:

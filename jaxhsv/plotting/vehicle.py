@@ -32,12 +32,23 @@ def plot_vehicle(vehicle, path, delta_e=0.0):
         ax.plot([s[0], e[0]], [s[1], e[1]], color=colors[name], lw=2.5, label=name)
         c = 0.5 * (s + e)
         nb = np.asarray(sf["normal"])
+        # the outward unit normal of the panel, drawn 4 ft long: the direction its pressure
+        # force acts against
         ax.annotate(
             "",
             xy=(c[0] - 4 * nb[0], c[1] + 4 * nb[1]),
             xytext=(c[0], c[1]),
             arrowprops=dict(arrowstyle="->", color=colors[name]),
         )
+    ax.plot(
+        [],
+        [],
+        color="0.3",
+        marker=r"$\rightarrow$",
+        ls="none",
+        ms=12,
+        label="outward panel normal (4 ft)",
+    )
     # engine duct: inlet, exit plane
     ax.plot([pts[1, 0], pts[2, 0]], [pts[1, 1], pts[2, 1]], "k--", lw=1)
     ax.plot([pts[3, 0], pts[4, 0]], [pts[3, 1], pts[4, 1]], "k--", lw=1, label="inlet / exit")
@@ -62,9 +73,13 @@ def plot_vehicle(vehicle, path, delta_e=0.0):
     ax.set_aspect("equal")
     ax.set_xlabel(r"$\xi$ aft of nose [ft]")
     ax.set_ylabel(r"$\zeta$ down [ft]")
-    ax.set_title(f"vehicle outline (tau_2 = {float(g.tau_2) * 180 / np.pi:.3f} deg by closure)")
+    ax.set_title(
+        "vehicle outline, drawn to scale (equal axes), "
+        f"τ2 = {float(g.tau_2) * 180 / np.pi:.3f}° by closure",
+        fontsize=11,
+    )
     ax.margins(y=0.25)
-    ax.legend(fontsize=7, ncol=8, loc="upper center", bbox_to_anchor=(0.5, -0.3))
+    ax.legend(fontsize=8, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.3))
     try:
         return _save_atomic(fig, path)
     finally:
