@@ -3,35 +3,35 @@
 MISPRINTS = [
     (
         "eq. 18",
-        "T* = T[1 + M^2 + 0.58(T_w/T - 1)]",
-        "Eckert's reference temperature T* = T_e[1 + 0.032 M_e^2 + 0.58(T_w/T_e - 1)] (SPEC 6.3).",
+        "T* = T[1 + M² + 0.58(T_w/T − 1)]",
+        "Eckert's reference temperature T* = T_e[1 + 0.032 M_e² + 0.58(T_w/T_e − 1)] (SPEC 6.3).",
     ),
     (
         "eq. 19",
-        "tau_w = (1/2 rho_inf V_inf^2) C_f",
-        "Reference-temperature method: tau_w = C_f* (1/2) rho* V_e^2 with the surface edge state.",
+        "τ_w = (½ ρ∞ V∞²) C_f",
+        "Reference-temperature method: τ_w = C_f* · ½ ρ* V_e² with the surface edge state.",
     ),
     (
         "eq. 22",
-        "inconsistent signs in L_vis, D_vis (D_vis = N sin a - A cos a)",
+        "inconsistent signs in L_vis, D_vis (D_vis = N sin α − A cos α)",
         "Friction added as body-axis force vectors before eq. 23 converts to lift/drag (SPEC 6.3).",
     ),
     (
         "eqs. 14-16",
-        "garbled unsteady integrands (tan tau^2 terms, mismatched brackets)",
+        "garbled unsteady integrands (tan τ² terms, mismatched brackets)",
         "Re-derived from linear piston theory, eqs. 12-13; derivation in docs/model.md.",
     ),
     (
         "eq. 24",
-        "limits int_{L_f}^{L_n} for the nacelle; p_da/p_en labels swapped",
+        "limits ∫ from L_f to L_n for the nacelle; p_da/p_en labels swapped",
         "Nacelle integrated over [L_f, L_f + L_n]; aftbody over [L_f + L_n, L].",
     ),
     (
         "eq. 26",
-        "q_dot = I_yy/M, theta_dot = a, theta called 'pitch acceleration'",
-        "Q_dot = M/I_yy, theta_dot = Q, theta is the pitch angle (SPEC 8).",
+        "q̇ = I_yy/M, θ̇ = a, θ called 'pitch acceleration'",
+        "Q̇ = M/I_yy, θ̇ = Q, θ is the pitch angle (SPEC 8).",
     ),
-    ("eq. 27", "second 'omega_2 = 94.8203'", "Read as omega_3 = 94.8203 rad/s."),
+    ("eq. 27", "second 'ω2 = 94.8203'", "Read as ω3 = 94.8203 rad/s."),
     (
         "section 2.1",
         "'uniform free-free beam'",
@@ -40,18 +40,20 @@ MISPRINTS = [
     ),
     (
         "Table 7 / eq. 2",
-        "eta in 'ft*slug'",
-        "With mass-normalised modes eta has units ft*slug^(1/2) (SPEC 1).",
+        "η in 'ft·slug'",
+        "With mass-normalised modes η is not in ft·slug: per unit span (mass per length and "
+        "span, slug/ft²) η is in (slug·ft)^½, so that φ η is in ft; SPEC 1 writes ft·slug^½, "
+        "the unit for a beam of unit span (docs/structure.md).",
     ),
     (
         "eq. 30",
-        "C_M line prints 'C_M^{eta1}' without eta1",
-        "Read as C_M^{eta1} * eta1.",
+        "C_M line prints 'C_M^{η1}' without η1",
+        "Read as C_M^{η1} · η1.",
     ),
     (
         "Table 6",
-        "stray C_N2^{delta_c} row and a duplicated C_N2^{delta_e}",
-        "The first C_N2^{delta_e} value is used and the delta_c row ignored (see "
+        "stray C_N2^{δc} row and a duplicated C_N2^{δe}",
+        "The first C_N2^{δe} value is used and the δc row ignored (see "
         "jaxhsv.models.com.paper_coefficients docstring).",
     ),
     (
@@ -61,12 +63,12 @@ MISPRINTS = [
     ),
     (
         "section 3.3",
-        "S, c_bar, z_T, m, I_yy not given",
+        "S, c̄, z_T, m, I_yy not given",
         "Parker et al. (2007) values used for the paper COM [parker].",
     ),
     (
         "geometry (ref. [3] values)",
-        "tau_2 = 14.342 deg does not close the outline (14.41 deg does); A_n * h_i taller than the aftbody",
+        "τ2 = 14.342° does not close the outline (14.41° does); A_n · h_i taller than the aftbody",
         "One consistent closure rule and nozzle reading chosen and documented (docs/model.md).",
     ),
 ]

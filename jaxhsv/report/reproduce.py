@@ -18,7 +18,7 @@ import traceback
 import numpy as np
 
 from .. import _paper
-from ._markdown import Report
+from ._markdown import AGREES, CALIBRATED, DIFFERS, Report, fmt_range, fmt_roots, html_problems
 
 
 # Paper values (the paper in shared/paper/), one copy in jaxhsv._paper: eq. 27, section 3.1,
@@ -41,11 +41,7 @@ def _c(z):
     return [z.real, z.imag]
 
 
-def _cfmt(z):
-    z = complex(z)
-    if abs(z.imag) < 1e-9:
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} {'+' if z.imag >= 0 else '-'} {abs(z.imag):.4g}j"
+ETA_UNIT = "(slug·ft)^½"  # mass normalisation per unit span (docs/structure.md, issue 14)
 
 
 class _Ctx:
@@ -97,7 +93,17 @@ def step_vehicle(ctx):
     return {
         "title": "Vehicle",
         "text": text,
-        "figures": [(path, "Vehicle outline with panels, CG, engine and elevator.")],
+        "figures": [
+            (
+                path,
+                "Vehicle outline, drawn to scale (equal axes; ζ positive down): the "
+                "four body panels in colour, each with an arrow along its outward normal "
+                "(4 ft long; the panel's pressure pushes against it), the engine's inlet "
+                "and exit planes (dashed), the thrust line, the elevator (at δe = 0) and "
+                "the CG.",
+                "Vehicle outline",
+            )
+        ],
         "data": {"trim_calibration_file": calibrated},
     }
 
@@ -114,7 +120,7 @@ def step_structure(ctx):
     calib = ctx.vehicle_name == "calibrated"
     rows = [
         {
-            "quantity": f"omega_{i + 1} [rad/s] (eq. 27)",
+            "quantity": f"ω{i + 1} [rad/s] (eq. 27)",
             "paper": PAPER_OMEGA[i],
             "jaxhsv": float(omega[i]),
             "note": "calibrated" if calib else "predicted",
@@ -123,13 +129,13 @@ def step_structure(ctx):
     ]
     rows += [
         {
-            "quantity": "Delta tau_1 [deg] at Table 7 eta (sec. 3.1)",
+            "quantity": "Δτ1 [deg] at the Table 7 η (§3.1)",
             "paper": PAPER_DELTA_TAU_DEG[0],
             "jaxhsv": math.degrees(dt1),
             "note": "predicted from the calibrated modes (see docs/structure.md)",
         },
         {
-            "quantity": "Delta tau_2 [deg] at Table 7 eta (sec. 3.1)",
+            "quantity": "Δτ2 [deg] at the Table 7 η (§3.1)",
             "paper": PAPER_DELTA_TAU_DEG[1],
             "jaxhsv": math.degrees(dt2),
             "note": "predicted from the calibrated modes",
@@ -139,7 +145,16 @@ def step_structure(ctx):
     return {
         "title": "Flexible structure: eq. 27 frequencies, section 3.1 deflections, Figure 3",
         "rows": rows,
-        "figures": [(path, "Figure 3 equivalent: the first three mode shapes.")],
+        "figures": [
+            (
+                path,
+                "Figure 3 equivalent: the first three elastic mode shapes φi(ξ), "
+                "mass-normalised with the mass per unit length and unit span, so φi is in "
+                f"(slug/ft)^−½, ηi in {ETA_UNIT} and the deflection w = Σ φi ηi in ft "
+                "(positive down).",
+                "Figure 3 equivalent: mode shapes",
+            )
+        ],
         "data": {
             "omega": omega.tolist(),
             "Phi1": np.asarray(md.Phi1).tolist(),
@@ -149,12 +164,32 @@ def step_structure(ctx):
     }
 
 
+def _trim_point_on_figure6(ctx):
+    """(Δτ1 [deg], T [lbf/ft]) at the physics-based model's own Table 7 trim, or None."""
+    tr, fpm = ctx.cache.get("trim_fpm"), ctx.cache.get("fpm")
+    if tr is None or fpm is None or not bool(np.asarray(tr.converged)):
+        return None
+    from ..atmosphere import us76
+    from ..structure import modes
+
+    eta = np.asarray(tr.eta)
+    dt1 = float(modes(ctx.cache["vehicle"].beam).delta_tau(eta)[0])
+    V = TABLE7["mach"] * float(us76(TABLE7["h"]).a)
+    f = fpm.forces(V, TABLE7["h"], tr.alpha, 0.0, eta, np.zeros_like(eta), tr.delta_e, tr.phi)
+    return (math.degrees(dt1), float(f.T))
+
+
 def step_aero(ctx):
     from ..plotting import aero
 
     veh = ctx.cache["vehicle"]
     paths45, d45 = aero.plot_figure4_5(veh, ctx.fig_dir)
-    path6, d6 = aero.plot_figure6(veh, ctx.fig_dir)
+    trim_pt = _trim_point_on_figure6(ctx)
+    path6, d6 = aero.plot_figure6(
+        veh, ctx.fig_dir, trim_point=trim_pt, paper_dtau1_deg=PAPER_DELTA_TAU_DEG[0]
+    )
+    f6 = aero.figure6_summary(d6)  # the one place the Figure 6 claims are computed
+    neg_d = aero.negative_drag_note(d45)
     a = np.asarray(d45["alpha_deg"])
     i0 = int(np.argmin(np.abs(a - TABLE7["alpha_deg"])))
     D_inv = float(d45["rigid_inviscid"]["D"][i0])
@@ -165,40 +200,75 @@ def step_aero(ctx):
     visc_share = (D_vis - D_inv) / D_vis if D_vis else float("nan")
     flex_L = abs(L_flex - L_inv) / abs(L_inv) if L_inv else float("nan")
     flex_D = abs(D_flex - D_inv) / abs(D_inv) if D_inv else float("nan")
-    T = np.asarray(d6["T"])
-    dt = np.asarray(d6["dtau1_deg"])
-    ok = np.isfinite(T)
-    neg, pos = ok & (dt <= 0), ok & (dt >= 0)
-    slope_neg = float(np.polyfit(dt[neg], T[neg], 1)[0]) if neg.sum() > 2 else float("nan")
-    slope_pos = float(np.polyfit(dt[pos], T[pos], 1)[0]) if pos.sum() > 2 else float("nan")
+    trend = (
+        f"peak at Δτ1 = {f6['peak_dtau1_deg']:+.2f}°, falls above it"
+        if not f6["paper_trend_holds"]
+        else "falls as Δτ1 grows"
+    )
     rows = [
-        {"quantity": f"viscous share of drag at alpha = {a[i0]:.2f} deg", "paper": "large",
-         "jaxhsv": f"{visc_share:.0%}", "note": "Figure 5: 'viscous drag is large'"},
-        {"quantity": "flexible effect on lift / drag (Table 7 eta, Table 1 eta_dot maxima)",
-         "paper": "small", "jaxhsv": f"{flex_L:.1%} / {flex_D:.1%}",
-         "note": "Figures 4-5: 'flexible effects are relatively small'"},
-        {"quantity": "dT/d(Delta tau_1) [lbf/ft per deg], Delta tau_1 < 0 / > 0",
-         "paper": "< 0 (Figure 6)",
-         "jaxhsv": f"{slope_neg:+.4g} / {slope_pos:+.4g}",
-         "note": "Only partly reproduced. SPEC 1 sign: Delta tau_1 adds to the forebody "
-         "incidence; thrust rises with it up to about +0.4 deg (more capture) and falls beyond. "
-         "A nose-up deflection (Delta tau_1 < 0, the paper's trim side) lowers the thrust; see "
-         "docs/model.md and docs/propulsion.md on the sign of the paper's Figure 6."},
+        {
+            "quantity": f"viscous share of drag at α = {a[i0]:.2f}°",
+            "paper": "large",
+            "jaxhsv": f"{visc_share:.0%}",
+            "note": "Figure 5: 'viscous drag is large'",
+        },
+        {
+            "quantity": "flexible effect on lift / drag (Table 7 η, Table 1 η̇ maxima)",
+            "paper": "small",
+            "jaxhsv": f"{flex_L:.1%} / {flex_D:.1%}",
+            "note": "Figures 4-5: 'flexible effects are relatively small'",
+        },
+        {
+            "quantity": "thrust vs Δτ1 (Figure 6)",
+            "paper": "falls as Δτ1 grows",
+            "jaxhsv": trend,
+            "note": ("reproduced" if f6["paper_trend_holds"] else "only partly reproduced")
+            + ": "
+            + f6["text"]
+            + " Sign convention (SPEC §1): Δτ1 = Φ1·η adds to the forebody "
+            "incidence τ1L + α; the paper's Δτ1 at its trim is "
+            f"{PAPER_DELTA_TAU_DEG[0]:+.5g}° (§3.1). See docs/propulsion.md on the sign of the "
+            "paper's Figure 6.",
+        },
     ]
+    cap6 = (
+        "Figure 6 equivalent: thrust vs the forebody deflection Δτ1 at Mach 8, 85,000 ft and "
+        "the Table 7 α, δe, φ. Sign convention (SPEC §1): Δτ1 = Φ1·η is the rotation of the "
+        "forebody at the nose and adds to its incidence (Δτ1 > 0 turns the forebody further "
+        "into the flow); each Δτ1 is produced by the minimum-norm η, which also moves Δτ2 "
+        "(top axis). Filled markers: η inside the paper's Table 1 ranges; hollow: outside "
+        "(flag OUT_OF_TABLE1_RANGE). Star: jaxhsv's own trim; dashed line: the paper's Δτ1 "
+        "at its trim. " + f6["text"]
+    )
+    cap5 = (
+        "Figure 5 equivalent: drag vs α with and without the flexible and viscous effects "
+        "(top), and each case minus the rigid inviscid drag (bottom). " + neg_d["text"]
+    )
     return {
         "title": "Aerodynamics and thrust: Figures 4, 5, 6",
         "rows": rows,
         "figures": [
-            (paths45[0], "Figure 4 equivalent: lift vs alpha with/without flexible and viscous "
-             "effects."),
-            (paths45[1], "Figure 5 equivalent: drag vs alpha with/without flexible and viscous "
-             "effects."),
-            (path6, "Figure 6 equivalent: thrust vs the forebody deflection Delta tau_1."),
+            (
+                paths45[0],
+                "Figure 4 equivalent: lift vs α with and without the flexible and "
+                "viscous effects (top; the four curves nearly coincide) and each case minus the "
+                "rigid inviscid lift (bottom), Mach 8, 85,000 ft, Table 7 δe and φ. 'Flexible' = "
+                "the Table 7 η with the Table 1 maximum η̇ (unsteady terms on).",
+                "Figure 4 equivalent: lift vs alpha",
+            ),
+            (paths45[1], cap5, "Figure 5 equivalent: drag vs alpha"),
+            (path6, cap6, "Figure 6 equivalent: thrust vs forebody deflection"),
         ],
-        "data": {"figure4_5": d45, "figure6": d6, "viscous_drag_share": visc_share,
-                 "flexible_lift_change": flex_L, "flexible_drag_change": flex_D,
-                 "thrust_slope_per_deg": {"negative_dtau1": slope_neg,
-                                          "positive_dtau1": slope_pos}},
+        "data": {
+            "figure4_5": d45,
+            "figure6": d6,
+            "figure6_summary": f6,
+            "negative_inviscid_drag": neg_d,
+            "viscous_drag_share": visc_share,
+            "flexible_lift_change": flex_L,
+            "flexible_drag_change": flex_D,
+            "figure6_trim_point": trim_pt,
+        },
     }
 
 
@@ -225,28 +295,54 @@ def step_fit(ctx):
         rows.append(
             {
                 "quantity": f"{force}: fitting error (paper) vs held-out RMSE (jaxhsv)",
+                "force": force,
                 "paper": q.get("paper_fitting_error"),
                 "jaxhsv": te.get("rmse"),
-                "note": f"R2 train {tr.get('r2', float('nan')):.4f}, test "
+                "note": f"R² train {tr.get('r2', float('nan')):.4f}, test "
                 f"{te.get('r2', float('nan')):.4f}; see docs/data.md for the definition",
             }
         )
-    paths = plot_fits(model, cs, ctx.fig_dir, prefix="figure")
+    paths = plot_fits(model, cs, ctx.fig_dir, prefix="figure", mach=FIT_MACH, database=db)
     return {
         "title": "Control-oriented model: Tables 2-6 refitted from the physics-based model",
         "text": (
             f"Database: {db.n_samples} samples of the physics-based model over the Table 1 ranges "
-            f"with Mach {FIT_MACH} and altitude {FIT_ALTITUDE} ft ({int((~db.valid).sum())} invalid "
+            f"with Mach {fmt_range(*FIT_MACH)} and altitude {fmt_range(*FIT_ALTITUDE, 'ft')} "
+            f"({int((~db.valid).sum())} invalid "
             "samples excluded). Eq. 30 term sets fitted by optax least squares, cross-checked "
             "against the exact solve; 20 % of the samples held out. Sign agreement with the "
-            f"paper's coefficients: {cmp['sign_agreement'].get('overall', float('nan')):.0%}.\n\n"
-            + cmp["markdown"]
+            f"paper's coefficients: {cmp['sign_agreement'].get('overall', float('nan')):.0%}."
         ),
+        "blocks": _fit_blocks(cmp),
         "rows": rows,
-        "figures": [(p, c) for p, c in zip(paths, (
-            "Figure 7: lift vs alpha and Mach, fit over FPM data.",
-            "Figure 8: pitching moment vs alpha and delta_e, fit over FPM data.",
-        ))],
+        "figures": [
+            (p, c, a)
+            for p, (c, a) in zip(
+                paths,
+                (
+                    (
+                        f"Figure 7 equivalent: lift vs α and Mach over the fitted range Mach "
+                        f"{fmt_range(*FIT_MACH)} (no extrapolation), curve fit (surface) over the "
+                        "physics-based model (points), and cuts at three Mach numbers (right); other "
+                        "variables at Table 7.",
+                        "Figure 7 equivalent: lift fit",
+                    ),
+                    (
+                        "Figure 8 equivalent: pitching moment vs α and δe at Mach 8, curve fit (surface) "
+                        "over the physics-based model (points), and cuts at δe = −10°, 0, +10° (right), "
+                        "where the misfit of the C_M terms shows; other variables at Table 7.",
+                        "Figure 8 equivalent: pitching-moment fit",
+                    ),
+                    (
+                        f"Fit quality of every coefficient: curve fit against the physics-based model at "
+                        f"each valid database sample (training and held-out together; y = x is a perfect "
+                        f"fit). Worst held-out fit relative to the paper's fitting error: "
+                        f"{_worst_fit(cmp['quality'])}.",
+                        "Parity plots of the seven fitted coefficients",
+                    ),
+                ),
+            )
+        ],
         "data": {
             "n_samples": int(db.n_samples),
             "n_invalid": int((~db.valid).sum()),
@@ -257,24 +353,129 @@ def step_fit(ctx):
     }
 
 
+_VAR_LABELS = {
+    "alpha": "α",
+    "delta_e": "δe",
+    "phi": "φ",
+    "Ma": "Ma",
+    "h": "h",
+    "Q": "Q",
+    **{f"eta{i}": f"η{i}" for i in (1, 2, 3)},
+    **{f"eta_dot{i}": f"η̇{i}" for i in (1, 2, 3)},
+}
+_POWERS = {"2": "²", "3": "³", "4": "⁴"}
+
+
+def _term_label(term):
+    """'alpha^2*phi' -> 'α²·φ', '1' -> '1 (constant)': eq. 30 terms as the paper writes them."""
+    if term == "1":
+        return "1 (constant)"
+    out = []
+    for part in term.split("*"):
+        name, _, power = part.partition("^")
+        out.append(_VAR_LABELS.get(name, name) + "".join(_POWERS.get(c, c) for c in power))
+    return "·".join(out)
+
+
+def _fit_blocks(cmp):
+    """Fit-quality and coefficient tables (from `jaxhsv.fitting.compare`) as report blocks."""
+
+    def num(x, nd=6):
+        return "—" if x is None else f"{x:.{nd}g}"
+
+    blocks = [("h3", "Fit quality (coefficients, dimensionless)")]
+    qrows = []
+    for f, q in cmp["quality"].items():
+        tr, te = q.get("fitted_train") or {}, q.get("fitted_test") or {}
+        qrows.append(
+            [
+                f,
+                num(tr.get("r2")),
+                num(te.get("r2")),
+                num(tr.get("rmse"), 4),
+                num(te.get("rmse"), 4),
+                num(tr.get("max_error"), 4),
+                num(tr.get("fitting_error"), 4),
+                num(q.get("paper_fitting_error"), 4),
+            ]
+        )
+    blocks.append(
+        (
+            "table",
+            [
+                "force",
+                "R² train",
+                "R² test",
+                "RMSE train",
+                "RMSE test",
+                "max error train",
+                "fitting error (ours, √(SSE/(n−p)))",
+                "paper's fitting error",
+            ],
+            qrows,
+        )
+    )
+    blocks.append(("h3", "Coefficients, fitted vs paper (Tables 2-6)"))
+    for f, crow in cmp["coefficients"].items():
+        sa = cmp["sign_agreement"].get(f)
+        blocks.append(
+            (
+                "text",
+                f"**{f}** (same sign as the paper: {'—' if sa is None else f'{100 * sa:.3g} %'})",
+            )
+        )
+        blocks.append(
+            (
+                "table",
+                ["term", "fitted", "paper", "same sign", "fitted/paper"],
+                [
+                    [
+                        _term_label(r["term"]),
+                        num(r["fitted"]),
+                        num(r["paper"]),
+                        {True: "yes", False: "no", None: "—"}[r["sign_agrees"]],
+                        num(r["ratio"], 3),
+                    ]
+                    for r in crow
+                ],
+            )
+        )
+    return blocks
+
+
 def _trim_rows(name, tr, note, eta_note=None):
+    """Comparison rows of one trim; an unconverged trim says so once per row, the message itself
+    goes once into the section text (issue 14: it used to be repeated in every row)."""
     conv = bool(np.asarray(tr.converged))
     eta_note = note if eta_note is None else eta_note
     rows = [
-        {"quantity": f"{name}: alpha [deg]", "paper": TABLE7["alpha_deg"],
-         "jaxhsv": _rad2deg(tr.alpha), "note": note},
-        {"quantity": f"{name}: delta_e [deg]", "paper": TABLE7["delta_e_deg"],
-         "jaxhsv": _rad2deg(tr.delta_e), "note": note},
-        {"quantity": f"{name}: phi", "paper": TABLE7["phi"], "jaxhsv": float(tr.phi),
-         "note": note},
+        {
+            "quantity": f"{name}: α [deg]",
+            "paper": TABLE7["alpha_deg"],
+            "jaxhsv": _rad2deg(tr.alpha),
+            "note": note,
+        },
+        {
+            "quantity": f"{name}: δe [deg]",
+            "paper": TABLE7["delta_e_deg"],
+            "jaxhsv": _rad2deg(tr.delta_e),
+            "note": note,
+        },
+        {"quantity": f"{name}: φ", "paper": TABLE7["phi"], "jaxhsv": float(tr.phi), "note": note},
     ]
     eta = np.asarray(tr.eta)
     for i in range(min(3, eta.shape[-1])):
-        rows.append({"quantity": f"{name}: eta_{i + 1} [ft slug^0.5]", "paper": TABLE7["eta"][i],
-                     "jaxhsv": float(eta[i]), "note": eta_note})
+        rows.append(
+            {
+                "quantity": f"{name}: η{i + 1} [{ETA_UNIT}]",
+                "paper": TABLE7["eta"][i],
+                "jaxhsv": float(eta[i]),
+                "note": eta_note,
+            }
+        )
     if not conv:
         for r in rows:
-            r["note"] = "NOT CONVERGED: " + tr.message()
+            r["note"] = "not converged (message above)"
     return rows
 
 
@@ -304,10 +505,15 @@ def step_trim(ctx):
     tr_fpm = trim(fpm, mach=TABLE7["mach"], altitude=TABLE7["h"])
     ctx.cache["fpm"] = fpm
     ctx.cache["trim_fpm"] = tr_fpm
-    note_fpm = ("calibrated (scripts/calibrate_trim.py)" if calib and ctx.vehicle_name ==
-                "calibrated" else "predicted")
+    note_fpm = (
+        "calibrated (scripts/calibrate_trim.py)"
+        if calib and ctx.vehicle_name == "calibrated"
+        else "predicted"
+    )
     rows = _trim_rows(
-        "FPM", tr_fpm, note_fpm,
+        "FPM",
+        tr_fpm,
+        note_fpm,
         eta_note="predicted (eta is not reached by the calibration; docs/analysis.md)",
     )
     data = {"fpm": _trim_dict(tr_fpm)}
@@ -323,13 +529,24 @@ def step_trim(ctx):
     tr_pc = trim(pc, mach=TABLE7["mach"], altitude=TABLE7["h"])
     data["paper_com"] = _trim_dict(tr_pc)
     rows += _trim_rows("paper COM (Tables 2-6 as printed)", tr_pc, "paper's own coefficients")
+    text = "The paper's printed coefficient set (Tables 2-6) is not self-consistent (SPEC 9). "
+    failed = [
+        (n, t)
+        for n, t in (
+            ("physics-based model", tr_fpm),
+            ("fitted COM", ctx.cache.get("trim_com")),
+            ("paper COM", tr_pc),
+        )
+        if t is not None and not bool(np.asarray(t.converged))
+    ]
+    for n, t in failed:
+        text += f"\n\n**{n} trim not converged** (its rows say so): {t.message()}"
+    if not failed:
+        text += "Every trim below converged."
     return {
         "title": "Table 7: trim at Mach 8, 85,000 ft",
         "rows": rows,
-        "text": (
-            "The paper's printed coefficient set (Tables 2-6) is not self-consistent (SPEC 9); its "
-            f"trim attempt: {tr_pc.message()}"
-        ),
+        "text": text,
         "data": data,
     }
 
@@ -354,7 +571,7 @@ def _com_from(cs, veh):
 def _linear_section(model, tr, label):
     from ..analysis import classify_modes, linearize, poles, transmission_zeros
 
-    ss = linearize(model, tr)
+    ss = linearize(model, tr, check=True)  # the report quotes the AD-vs-FD cross-check
     p = np.asarray(poles(ss))
     z = np.asarray(transmission_zeros(ss, "delta_e", "V"))
     modes_ = classify_modes(ss)
@@ -381,29 +598,66 @@ def step_stability(ctx):
             continue
         ss, d = _linear_section(model, tr, label)
         data[key] = d
-        path = plot_pole_zero(ss, "delta_e", "V", ctx.fig(f"figure9_pole_zero_{key}.png"),
-                              title=f"Figure 9 ({label}): poles and zeros, delta_e -> V")
-        figs.append((path, f"Figure 9 equivalent ({label}): pole-zero map from delta_e to V."))
+        path = plot_pole_zero(
+            ss,
+            "delta_e",
+            "V",
+            ctx.fig(f"figure9_pole_zero_{key}.png"),
+            title=f"Figure 9 ({label}): poles and zeros, δe → V",
+        )
+        figs.append(
+            (
+                path,
+                f"Figure 9 equivalent ({label}): poles (×) and transmission zeros "
+                "(○) from δe to V at the Table 7 trim: the whole map, the rigid-body "
+                "region, and a close-up of the slow poles and zeros (phugoid, altitude "
+                "mode and the zeros beside them), which coincide at the other scales; the "
+                "values are listed in the fourth panel.",
+                f"Figure 9 equivalent ({label}): pole-zero map",
+            )
+        )
         by = {m["name"]: m for m in d["modes"]}
         sp = by.get("short_period")
         ph = by.get("phugoid")
         flex = [by.get(f"flex{i}") for i in (1, 2, 3)]
+
+        def eig(m):
+            return (
+                ("eigenvalues " + fmt_roots([complex(*e) for e in m["eigenvalues"]]) + " [1/s]")
+                if m
+                else ""
+            )
+
+        zs = [complex(*zz) for zz in d["zeros_delta_e_to_V"] if abs(complex(*zz)) < 1e3]
         rows += [
-            {"quantity": f"{label}: short period unstable", "paper": "yes",
-             "jaxhsv": "yes" if sp and not sp["stable"] else "no",
-             "note": f"eigenvalues {[_cfmt(complex(*e)) for e in sp['eigenvalues']]}" if sp else ""},
-            {"quantity": f"{label}: long-period mode unstable", "paper": "yes",
-             "jaxhsv": "yes" if ph and not ph["stable"] else "no",
-             "note": f"eigenvalues {[_cfmt(complex(*e)) for e in ph['eigenvalues']]}" if ph else ""},
-            {"quantity": f"{label}: three stable lightly damped flexible pairs", "paper": "yes",
-             "jaxhsv": "yes" if all(f and f["stable"] for f in flex) else "no",
-             "note": ", ".join(
-                 f"{f['name']}: {f['frequency_rad_s']:.4g} rad/s, zeta {f['damping']:.3g}"
-                 for f in flex if f)},
-            {"quantity": f"{label}: right-half-plane zero delta_e -> V", "paper": "yes",
-             "jaxhsv": "yes" if d["rhp_zero"] else "no",
-             "note": "zeros " + ", ".join(
-                 _cfmt(complex(*zz)) for zz in d["zeros_delta_e_to_V"] if abs(zz[0]) < 1e3)},
+            {
+                "quantity": f"{label}: short period unstable",
+                "paper": "yes",
+                "jaxhsv": "yes" if sp and not sp["stable"] else "no",
+                "note": eig(sp),
+            },
+            {
+                "quantity": f"{label}: long-period mode unstable",
+                "paper": "yes",
+                "jaxhsv": "yes" if ph and not ph["stable"] else "no",
+                "note": eig(ph),
+            },
+            {
+                "quantity": f"{label}: three stable lightly damped flexible pairs",
+                "paper": "yes",
+                "jaxhsv": "yes" if all(f and f["stable"] for f in flex) else "no",
+                "note": "; ".join(
+                    f"flexible {i}: {f['frequency_rad_s']:.4g} rad/s, ζ = {f['damping']:.3g}"
+                    for i, f in enumerate(flex, 1)
+                    if f
+                ),
+            },
+            {
+                "quantity": f"{label}: right-half-plane zero δe → V",
+                "paper": "yes",
+                "jaxhsv": "yes" if d["rhp_zero"] else "no",
+                "note": "zeros " + fmt_roots(sorted(zs, key=abs)) + " [1/s]",
+            },
         ]
     return {
         "title": "Section 4: stability, Figure 9 pole-zero map",
@@ -411,7 +665,13 @@ def step_stability(ctx):
         "figures": figs,
         "data": data,
         "text": "Linearisation by jax.jacfwd at the trim; A and B cross-checked by central "
-        "differences (largest relative difference in results.json).",
+        "differences (largest relative difference: "
+        + ", ".join(
+            f"{v['label']} {v['fd_max_rel_diff']:.2g}"
+            for v in data.values()
+            if isinstance(v, dict) and "fd_max_rel_diff" in v
+        )
+        + ").",
     }
 
 
@@ -427,18 +687,42 @@ def step_parker(ctx):
     real_p = sorted(v.real for v in p if abs(v.imag) < 1e-9 and abs(v.real) > 0.5)
     rhp_z = [v.real for v in zg if v.real > 0 and abs(v.imag) < 1e-9]
     rows = [
-        {"quantity": "Parker COM trim alpha [deg]", "paper": PARKER["alpha_deg"],
-         "jaxhsv": _rad2deg(tr.alpha), "note": "Parker et al. 2007 [parker]"},
-        {"quantity": "Parker COM trim delta_e [deg]", "paper": PARKER["delta_e_deg"],
-         "jaxhsv": _rad2deg(tr.delta_e), "note": ""},
-        {"quantity": "Parker COM trim phi", "paper": PARKER["phi"], "jaxhsv": float(tr.phi),
-         "note": ""},
-        {"quantity": "short-period pole (unstable) [1/s]", "paper": PARKER["sp_poles"][0],
-         "jaxhsv": max(real_p) if real_p else None, "note": "approximate published value"},
-        {"quantity": "short-period pole (stable) [1/s]", "paper": PARKER["sp_poles"][1],
-         "jaxhsv": min(real_p) if real_p else None, "note": "approximate published value"},
-        {"quantity": "RHP zero delta_e -> gamma [1/s]", "paper": PARKER["gamma_zero"],
-         "jaxhsv": max(rhp_z) if rhp_z else None, "note": "approximate published value"},
+        {
+            "quantity": "Parker COM trim α [deg]",
+            "paper": PARKER["alpha_deg"],
+            "jaxhsv": _rad2deg(tr.alpha),
+            "note": "Parker et al. 2007 [parker]",
+        },
+        {
+            "quantity": "Parker COM trim δe [deg]",
+            "paper": PARKER["delta_e_deg"],
+            "jaxhsv": _rad2deg(tr.delta_e),
+            "note": "",
+        },
+        {
+            "quantity": "Parker COM trim φ",
+            "paper": PARKER["phi"],
+            "jaxhsv": float(tr.phi),
+            "note": "",
+        },
+        {
+            "quantity": "short-period pole (unstable) [1/s]",
+            "paper": PARKER["sp_poles"][0],
+            "jaxhsv": max(real_p) if real_p else None,
+            "note": "approximate published value",
+        },
+        {
+            "quantity": "short-period pole (stable) [1/s]",
+            "paper": PARKER["sp_poles"][1],
+            "jaxhsv": min(real_p) if real_p else None,
+            "note": "approximate published value",
+        },
+        {
+            "quantity": "RHP zero δe → γ [1/s]",
+            "paper": PARKER["gamma_zero"],
+            "jaxhsv": max(rhp_z) if rhp_z else None,
+            "note": "approximate published value",
+        },
     ]
     return {
         "title": "Independent validation: Parker's rigid COM",
@@ -464,6 +748,8 @@ def step_misprints(ctx):
     }
 
 
+#: Report order. The steps run in dependency order instead (`RUN_ORDER`): Figure 6 marks the
+#: trim point, so the aero step runs after the trim.
 STEPS = [
     ("vehicle", step_vehicle),
     ("structure", step_structure),
@@ -474,19 +760,177 @@ STEPS = [
     ("parker", step_parker),
     ("misprints", step_misprints),
 ]
+RUN_ORDER = ("vehicle", "structure", "fit", "trim", "aero", "stability", "parker", "misprints")
 
 
 # --------------------------------------------------------------------------------------------
 
 
-def _summary_rows(sections):
-    """The headline comparison: a few rows from each section."""
-    keep = []
-    for key in ("structure", "aero", "trim", "stability", "parker"):
-        sec = sections.get(key, {})
-        for r in sec.get("rows", [])[: (5 if key != "stability" else 8)]:
-            keep.append(r)
-    return keep
+def _worst_fit(quality):
+    """'C_M: held-out RMSE 0.0254 vs the paper's fitting error 0.0057 (4.4×)' (largest ratio)."""
+    best = None
+    for f, q in quality.items():
+        te = (q.get("fitted_test") or {}).get("rmse")
+        pe = q.get("paper_fitting_error")
+        if te is None or not pe:
+            continue
+        r = te / pe
+        if best is None or r > best[0]:
+            best = (r, f, te, pe)
+    if best is None:
+        return "—"
+    r, f, te, pe = best
+    return f"{f}, held-out RMSE {te:.3g} against the paper's {pe:.3g} ({r:.1f}×)"
+
+
+def _rel(a, b):
+    try:
+        a, b = float(a), float(b)
+    except (TypeError, ValueError):
+        return float("inf")
+    return abs(a - b) / abs(b) if b else abs(a - b)
+
+
+def _summary_rows(sections, vehicle_name="calibrated", tol=0.05):
+    """The headline rows: one per claim of the paper, each flagged.
+
+    Rule: one row per paper result that the report checks (eq. 27, §3.1, Table 7, Figures 4-6,
+    the four §4 findings), computed from the physics-based model; the flag is 'calibrated'
+    when the number was fitted to the paper, 'agrees' when a predicted number is within
+    ``tol`` (relative) or a qualitative claim holds, 'differs' otherwise. Parker's COM checks
+    the code, not the paper, and the fitted COM repeats the physics-based model's findings, so
+    both are in their sections (and one line below the table), not in these rows.
+    """
+    rows = []
+    calib_vehicle = vehicle_name == "calibrated"
+
+    def add(claim, paper, ours, flag, where):
+        rows.append({"claim": claim, "paper": paper, "jaxhsv": ours, "flag": flag, "where": where})
+
+    st = sections.get("structure", {})
+    if st.get("status") == "ok":
+        om = st["data"]["omega"]
+        ok = max(_rel(o, p) for o, p in zip(om, PAPER_OMEGA)) < 1e-3
+        add(
+            "ω1, ω2, ω3 [rad/s] (eq. 27)",
+            ", ".join(f"{v:.6g}" for v in PAPER_OMEGA),
+            ", ".join(f"{v:.6g}" for v in om),
+            CALIBRATED if calib_vehicle and ok else (AGREES if ok else DIFFERS),
+            "structure",
+        )
+        dt = st["data"]["delta_tau_deg"]
+        ok = all(_rel(o, p) < tol for o, p in zip(dt, PAPER_DELTA_TAU_DEG))
+        add(
+            "Δτ1, Δτ2 [deg] at the Table 7 η (§3.1)",
+            ", ".join(f"{v:+.5g}" for v in PAPER_DELTA_TAU_DEG),
+            ", ".join(f"{v:+.3g}" for v in dt),
+            AGREES if ok else DIFFERS,
+            "structure",
+        )
+    tr = sections.get("trim", {})
+    if tr.get("status") == "ok":
+        fpm = tr["data"]["fpm"]
+        vals = (fpm["alpha_deg"], fpm["delta_e_deg"], fpm["phi"])
+        want = (TABLE7["alpha_deg"], TABLE7["delta_e_deg"], TABLE7["phi"])
+        ok = fpm["converged"] and all(_rel(o, p) < tol for o, p in zip(vals, want))
+        calib = any(r["note"].startswith("calibrated") for r in tr["rows"][:3])
+        add(
+            "Table 7 trim α [deg], δe [deg], φ",
+            f"{want[0]}, {want[1]}, {want[2]}",
+            (
+                f"{vals[0]:.4f}, {vals[1]:.4f}, {vals[2]:.5f}"
+                if fpm["converged"]
+                else "not converged"
+            ),
+            CALIBRATED if ok and calib else (AGREES if ok else DIFFERS),
+            "trim",
+        )
+        eta = fpm["eta"]
+        ok = fpm["converged"] and all(_rel(o, p) < tol for o, p in zip(eta, TABLE7["eta"]))
+        add(
+            f"Table 7 trim η1, η2, η3 [{ETA_UNIT}]",
+            ", ".join(f"{v:+.5g}" for v in TABLE7["eta"]),
+            ", ".join(f"{v:+.3g}" for v in eta),
+            AGREES if ok else DIFFERS,
+            "trim",
+        )
+    ae = sections.get("aero", {})
+    if ae.get("status") == "ok":
+        d = ae["data"]
+        ok = (
+            d["viscous_drag_share"] > 0.3
+            and max(d["flexible_lift_change"], d["flexible_drag_change"]) < 0.05
+        )
+        add(
+            "Figures 4-5: viscous drag large, flexible effects small (ours: > 30 %, < 5 %)",
+            "large / small",
+            f"{d['viscous_drag_share']:.0%} of drag / lift {d['flexible_lift_change']:.1%}, "
+            f"drag {d['flexible_drag_change']:.1%}",
+            AGREES if ok else DIFFERS,
+            "aero",
+        )
+        f6 = d["figure6_summary"]
+        add(
+            "Figure 6: thrust falls as Δτ1 grows",
+            "falls",
+            "falls"
+            if f6["paper_trend_holds"]
+            else f"peaks at Δτ1 = {f6['peak_dtau1_deg']:+.2f}°, falls only above it",
+            AGREES if f6["paper_trend_holds"] else DIFFERS,
+            "aero",
+        )
+    sb = sections.get("stability", {})
+    if sb.get("status") == "ok":
+        by = {
+            r["quantity"].split(": ", 1)[1]: r
+            for r in sb.get("rows", [])
+            if r["quantity"].startswith("FPM: ")
+        }
+        for key, claim in (
+            ("short period unstable", "§4: short period unstable"),
+            ("long-period mode unstable", "§4: long-period mode unstable"),
+            (
+                "three stable lightly damped flexible pairs",
+                "§4: three stable, lightly damped flexible pairs",
+            ),
+            ("right-half-plane zero δe → V", "§4, Figure 9: right-half-plane zero δe → V"),
+        ):
+            r = by.get(key)
+            if r is None:
+                continue
+            note = r["note"]
+            if key.startswith("right"):
+                zs = [z for z in sb["data"]["fpm"]["zeros_delta_e_to_V"] if z[0] > 0]
+                note = ", ".join(f"{complex(*z).real:+.3g}" for z in zs) or "none"
+            elif key.startswith("three"):
+                note = "ζ = " + ", ".join(
+                    f"{m['damping']:.3g}"
+                    for m in sb["data"]["fpm"]["modes"]
+                    if m["name"].startswith("flex")
+                )
+            else:
+                note = note.replace("eigenvalues ", "").replace(" [1/s]", "")
+            add(
+                claim,
+                r["paper"],
+                f"{r['jaxhsv']} ({note})",
+                AGREES if r["jaxhsv"] == r["paper"] else DIFFERS,
+                "stability",
+            )
+    return rows
+
+
+def _parker_line(sections):
+    pk = sections.get("parker", {})
+    if pk.get("status") != "ok":
+        return "Parker's COM (independent check of the trim and linear-analysis code): failed."
+    worst = max(_rel(r["jaxhsv"], r["paper"]) for r in pk["rows"])
+    return (
+        f"Independent check of the trim and linear-analysis code: Parker's published rigid "
+        f"COM, trimmed and linearised by jaxhsv, matches its published trim, short-period "
+        f"poles and δe → γ zero within {100 * worst:.2g} % (largest of {len(pk['rows'])} "
+        "numbers; section below)."
+    )
 
 
 def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True):
@@ -498,7 +942,9 @@ def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True
     ctx = _Ctx(out_dir, quick, vehicle)
     sections = {}
     t_all = time.perf_counter()
-    for i, (name, fn) in enumerate(STEPS, 1):
+    fns = dict(STEPS)
+    for i, name in enumerate(RUN_ORDER, 1):
+        fn = fns[name]
         t0 = time.perf_counter()
         if progress:
             print(f"[{i}/{len(STEPS)}] {name} ...", end="", flush=True, file=sys.stderr)
@@ -517,16 +963,30 @@ def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True
         if progress:
             print(f" {sec['status']} ({sec['seconds']:.1f} s)", file=sys.stderr, flush=True)
 
+    sections = {name: sections[name] for name, _ in STEPS}  # report order
     rep = Report("jaxhsv: the paper reproduced")
     rep.text(
         f"jaxhsv {__version__}, generated {datetime.datetime.now().isoformat(timespec='seconds')}"
         f" ({'quick' if quick else 'full'} run, {time.perf_counter() - t_all:.0f} s). Paper: "
-        "'Modeling and Analysis of an Air-Breathing Flexible Hypersonic Vehicle'. Each table "
-        "reads paper | jaxhsv | difference | note; 'calibrated' means the number was fitted to "
-        "the paper (agrees by construction), 'predicted' means it was not."
+        "*Modeling and Analysis of an Air-Breathing Flexible Hypersonic Vehicle*. Each section "
+        "table reads paper | jaxhsv | difference | note; *calibrated* means the number was "
+        "fitted to the paper (it agrees by construction), *predicted* means it was not."
     )
+    rep.contents()
     rep.heading("Summary")
-    rep.compare(_summary_rows(sections))
+    summary = _summary_rows(sections, vehicle)
+    n_diff = sum(r["flag"] == DIFFERS for r in summary)
+    rep.text(
+        f"One row per result of the paper that this report checks, for the physics-based "
+        f"model ({n_diff} of {len(summary)} differ). Flags: {AGREES} (predicted, within 5 % "
+        f"or the claim holds), {DIFFERS} (predicted, does not), {CALIBRATED} (fitted to the "
+        "paper). The sections below give every number."
+    )
+    rep.table(
+        ["result (paper)", "paper", "jaxhsv", "flag", "section"],
+        [[r["claim"], r["paper"], r["jaxhsv"], r["flag"], r["where"]] for r in summary],
+    )
+    rep.text(_parker_line(sections))
     for name, sec in sections.items():
         rep.heading(sec.get("title", name))
         if sec["status"] != "ok":
@@ -534,28 +994,40 @@ def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True
             continue
         if sec.get("text"):
             rep.text(sec["text"])
+        for blk in sec.get("blocks", []):
+            if blk[0] == "h3":
+                rep.heading(blk[1], level=3)
+            elif blk[0] == "text":
+                rep.text(blk[1])
+            else:
+                rep.table(blk[1], blk[2])
         if sec.get("rows"):
             rep.compare(sec["rows"])
         if sec.get("table"):
             rep.table(*sec["table"])
-        for path, cap in sec.get("figures", []):
-            rep.figure(path, cap, out_dir)
+        for fig in sec.get("figures", []):
+            rep.figure(fig[0], fig[1], out_dir, alt=fig[2] if len(fig) > 2 else None)
 
     results = {
         "version": __version__,
         "quick": quick,
         "vehicle": vehicle,
         "created": datetime.datetime.now().isoformat(timespec="seconds"),
-        "summary": _summary_rows(sections),
+        "summary": summary,
         "sections": {
             k: {kk: vv for kk, vv in v.items() if kk not in ("traceback",)}
-            | ({"figures": [os.path.relpath(p, out_dir) for p, _ in v.get("figures", [])]})
+            | ({"figures": [os.path.relpath(f[0], out_dir) for f in v.get("figures", [])]})
             for k, v in sections.items()
         },
         "ok": all(s["status"] == "ok" for s in sections.values()),
     }
     atomic_write_text(os.path.join(out_dir, "report.md"), rep.to_markdown())
-    atomic_write_text(os.path.join(out_dir, "report.html"), rep.to_html())
+    page = rep.to_html()
+    atomic_write_text(os.path.join(out_dir, "report.html"), page)
+    problems = html_problems(page, out_dir)
+    results["html_problems"] = problems
+    if problems and progress:
+        print("report.html problems:\n  " + "\n  ".join(problems), file=sys.stderr)
     atomic_write_text(
         os.path.join(out_dir, "results.json"), json.dumps(_jsonable(results), indent=2)
     )
