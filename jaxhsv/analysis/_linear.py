@@ -13,8 +13,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 
 from .._validate import is_concrete
 from ..dynamics._eom import INPUTS, eom, eom_jacobian_jit, state_names
@@ -206,6 +204,8 @@ def transmission_zeros(ss: StateSpace, input="delta_e", output="V") -> np.ndarra
     s = _balance_scale(A)
     Ts = np.diag(np.concatenate([s, [1.0]]))
     Ti = np.diag(np.concatenate([1.0 / s, [1.0]]))
+    import scipy.linalg  # lazy: keeps `import jaxhsv` (and every CLI call) short
+
     w = scipy.linalg.eig(Ti @ M @ Ts, Ti @ E @ Ts, right=False, homogeneous_eigvals=True)
     alpha, beta = w
     finite = np.abs(beta) > 1e-12 * np.maximum(np.abs(alpha), 1.0)
@@ -216,6 +216,8 @@ def transmission_zeros(ss: StateSpace, input="delta_e", output="V") -> np.ndarra
 
 def _balance_scale(A):
     """Diagonal similarity scaling of A (LAPACK gebal, scaling only) as a vector."""
+    import scipy.linalg
+
     _, (sca, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
     return sca
 
@@ -273,6 +275,8 @@ def participation_factors(A) -> tuple[np.ndarray, np.ndarray]:
         (eigenvalues (n,), P (n_states, n_eigs)) with columns summing to 1.
     """
     A = np.asarray(A, float)
+    import scipy.linalg
+
     lam, W, V = scipy.linalg.eig(A, left=True, right=True)
     P = np.abs(V * W.conj())
     P = P / np.maximum(P.sum(axis=0, keepdims=True), np.finfo(float).tiny)
@@ -303,6 +307,8 @@ def classify_modes(ss: StateSpace) -> list[Mode]:
     rows = [k for k in order for _ in range(size[k])]
     R = np.stack([G[order.index(k)] for k in rows])
     # Conjugate pairs must stay together: average each eigenvalue's column with its conjugate.
+    import scipy.optimize
+
     r_idx, c_idx = scipy.optimize.linear_sum_assignment(-R)
     assign = {k: [] for k in order}
     for r, c in zip(r_idx, c_idx):

@@ -32,6 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
 from ..dynamics._eom import eom_and_forces, eom_jacobian
@@ -452,7 +453,7 @@ def _finish(model, V, h, z, ev, iters, max_steps_hit, lo, hi, tol) -> TrimResult
     )
 
 
-@eqx.filter_jit
+@top_filter_jit
 def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     """Jitted trim for one point; NaN entries of ``guess`` (physical unknowns) mean default.
     Used under transformations (jit, vmap, grad) and by the envelope."""

@@ -18,6 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
+from .._jit import top_jit
 from .._results import Regime
 from .._safe import double_where
 from .._validate import check_finite, check_range
@@ -230,7 +231,7 @@ def _mass_ratio(z_km):
     return r0 + (r1 - r0) * (t - k.astype(z_km.dtype))
 
 
-@jax.jit
+@top_jit
 def _us76_unchecked(h_ft):
     h = _as_float(h_ft)
     regime = us76_regime(h)

@@ -36,7 +36,9 @@ def _configure_jax():
         try:
             os.makedirs(cache, exist_ok=True)
             jax.config.update("jax_compilation_cache_dir", cache)
-            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+            # Every program, however small: a CLI call runs dozens of small ones (the trim's
+            # update step, eager array ops) whose compiles add up to a second (issue 10).
+            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
         except OSError:
             pass
 

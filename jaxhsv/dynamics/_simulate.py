@@ -13,7 +13,6 @@ at which anything went wrong (``t_exit``; ``inf`` if never).
 
 import enum
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -162,6 +161,8 @@ def simulate(
     References:
         SPEC sections 8 and 10; diffrax (Kidger 2021) for the integrators and adjoints.
     """
+    import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
+
     n_x = 5 + 2 * model.n_modes
     check_shape("x0", x0, (n_x,))
     if is_concrete(x0):
@@ -207,6 +208,8 @@ def simulate(
 def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, adjoint,
                    adaptive, rtol, atol, max_steps, envelope):
     """Jitted rollout (one compilation per model structure / input kind / settings)."""
+    import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
+
     dtype = x0.dtype
     if spec is None:
         open_fn = None
@@ -252,6 +255,8 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
 
 def _assess(model, ts, xs, control, envelope, solver_result):
     """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe)."""
+    import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
+
     us = jax.vmap(control)(ts, xs)
     regimes = jax.vmap(lambda x, u: eom_and_forces(model, x, u)[1].regime)(xs, us)
     regimes = jnp.asarray(regimes, jnp.int32)

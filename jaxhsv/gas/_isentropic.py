@@ -4,6 +4,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._jit import top_jit
 from .._safe import double_where
 from .._validate import check_range
 from ._common import as_float, check_gamma, implicit_inverse
@@ -32,7 +33,7 @@ def _area_ratio(M, gamma):
     return (2.0 / gp1 * (1.0 + 0.5 * gm1 * M * M)) ** (0.5 * gp1 / gm1) / M
 
 
-@jax.jit
+@top_jit
 def _isentropic(M, gamma):
     M, gamma = as_float(M, gamma)
     ok = M >= 0
@@ -130,7 +131,7 @@ def mach_from_area_ratio(A_Astar, gamma=1.4):
     return _mach_from_area_ratio_free(A_Astar, gamma)
 
 
-@jax.jit
+@top_jit
 def _mach_from_area_ratio_free(A, gamma):
     A, gamma = as_float(A, gamma)
     ok = A >= 1

@@ -1,13 +1,13 @@
 """Piston theory: surface pressure from the normal velocity of the surface (paper eqs. 11-12)."""
 
-import jax
 import jax.numpy as jnp
 
+from .._jit import top_jit
 from .._safe import double_where
 from ._common import as_float, check_gamma
 
 
-@jax.jit
+@top_jit
 def _piston_full(p_i, a_i, w, gamma):
     p_i, a_i, w, gamma = as_float(p_i, a_i, w, gamma)
     base = 1.0 + 0.5 * (gamma - 1.0) * w / a_i

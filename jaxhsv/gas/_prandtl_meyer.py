@@ -9,6 +9,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._jit import top_jit
 from .._results import Regime
 from .._safe import double_where
 from .._validate import check_range
@@ -75,7 +76,7 @@ def _pm_jvp(primals, tangents):
     return nu, dnu_dM * dM + dnu_dg * dg
 
 
-@jax.jit
+@top_jit
 def _pm_checked_free(M, gamma):
     M, gamma = as_float(M, gamma)
     ok = M >= 1
@@ -163,7 +164,7 @@ def _inverse_pm_jvp(primals, tangents):
     return M, (dnu - nu_g * dg) / nu_M
 
 
-@jax.jit
+@top_jit
 def _inverse_pm_free(nu, gamma):
     nu, gamma = as_float(nu, gamma)
     numax = 0.5 * jnp.pi * (jnp.sqrt((gamma + 1.0) / (gamma - 1.0)) - 1.0)
@@ -201,7 +202,7 @@ def inverse_prandtl_meyer(nu, gamma=1.4):
     return _inverse_pm_free(nu, gamma)
 
 
-@jax.jit
+@top_jit
 def _expansion_unchecked(M1, dtheta, gamma):
     M1, dtheta, gamma = as_float(M1, dtheta, gamma)
     M1, dtheta = jnp.broadcast_arrays(M1, dtheta)

@@ -6,6 +6,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._jit import top_jit
 from .._results import Regime
 from .._safe import double_where, safe_sqrt
 from .._validate import check_range
@@ -65,7 +66,7 @@ def rayleigh(M, gamma=1.4):
     return _rayleigh_free(M, gamma)
 
 
-@jax.jit
+@top_jit
 def _rayleigh_free(M, gamma):
     M, gamma = as_float(M, gamma)
     ok = M >= 0

@@ -4,6 +4,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._jit import top_jit
 from .._results import Regime
 from .._safe import double_where
 from ._common import as_float, check_gamma, regime_or
@@ -68,7 +69,7 @@ def turn(M1, delta, gamma=1.4):
     return _turn(M1, delta, gamma)
 
 
-@jax.jit
+@top_jit
 def _turn(M1, delta, gamma):
     M1, delta, gamma = as_float(M1, delta, gamma)
     M1, delta = jnp.broadcast_arrays(M1, delta)

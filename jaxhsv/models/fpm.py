@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _paper, gas, units
+from .._jit import top_filter_jit
 from .._results import INVALID, Regime
 from .._safe import double_where
 from .._validate import check_finite, check_range, check_shape, is_concrete
@@ -319,10 +320,10 @@ def _surface_states(tr, p_inf, T_inf, gamma) -> SurfaceState:
                         regime=jnp.asarray(tr.regime, jnp.int32))
 
 
-_core_jit = eqx.filter_jit(_forces_core)
+_core_jit = top_filter_jit(_forces_core)
 
 
-@eqx.filter_jit
+@top_filter_jit
 def _build(vehicle):
     """Modes and precomputed surfaces of a vehicle (one compiled program per vehicle options)."""
     from ..structure import modes
@@ -384,7 +385,7 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
     return _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
 
 
-@eqx.filter_jit
+@top_filter_jit
 def _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     md, sf = _build(vehicle)
     return _forces_core(PhysicsModel(vehicle, _parts=(md, sf)), V, h, alpha, Q, eta, eta_dot,

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import gas, units
+from .._jit import top_jit
 from .._results import Regime
 from .._safe import double_where
 from .._validate import check_range
@@ -343,7 +344,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     )
 
 
-_core_jit = jax.jit(_core)
+_core_jit = top_jit(_core)
 
 
 def _validate(
@@ -455,7 +456,7 @@ def _phi_max_core(M_inf, T_inf, delta_fb, tau_1L, A_d, eta_c, f_st, H_f, gamma):
     return r.phi_choke
 
 
-_phi_max_jit = jax.jit(_phi_max_core)
+_phi_max_jit = top_jit(_phi_max_core)
 
 
 def max_phi_before_choking(

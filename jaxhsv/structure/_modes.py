@@ -23,6 +23,7 @@ import jax.scipy.linalg as jsl
 import numpy as np
 
 from jaxhsv import _validate
+from jaxhsv._jit import top_filter_jit
 
 from ._basis import N_RIGID, basis_jax, quadrature_tables
 from ._beam import Beam, mass_distribution, stiffness_distribution
@@ -106,7 +107,7 @@ class Modes(eqx.Module):
         return eta @ self.Phi1.astype(eta.dtype), eta @ self.Phi2.astype(eta.dtype)
 
 
-@eqx.filter_jit
+@top_filter_jit
 def _eval_modes(md, xi, deriv):
     u = xi / md.length
     tol = 1e-6  # relative slack at the ends for rounding in callers' xi (ours)
@@ -142,7 +143,7 @@ def beam_matrices(beam: Beam):
     return mass, stiff
 
 
-@eqx.filter_jit
+@top_filter_jit
 def _solve(beam: Beam, n_modes: int):
     mass, stiff = beam_matrices(beam)
     r = N_RIGID

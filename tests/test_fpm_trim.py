@@ -1,0 +1,68 @@
+"""The physics-based model's trim at Table 7, in the fast suite (issue 10).
+
+Independent checks: the equations of motion evaluated at the returned point are in equilibrium
+(a residual the solver did not report), the linearisation's A and B equal a central-difference
+Jacobian, and d(trim)/d(parameter) by the implicit function theorem equals central
+differences of re-solved trims.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxhsv import units
+from jaxhsv.analysis import linearize, trim
+from jaxhsv.dynamics import eom
+from jaxhsv.models.fpm import PhysicsModel
+from jaxhsv.vehicle import calibrated_vehicle
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return calibrated_vehicle()
+
+
+@pytest.fixture(scope="module")
+def model(vehicle):
+    return PhysicsModel(vehicle)
+
+
+@pytest.fixture(scope="module")
+def tr(model):
+    return trim(model, mach=8.0, altitude=85000.0, throw=True)
+
+
+def test_trim_is_an_equilibrium(model, tr):
+    xdot = np.asarray(eom(model, tr.x, tr.u))
+    g = units.G0
+    assert abs(xdot[0]) / g < 1e-12  # V_dot in g
+    assert abs(xdot[1]) * float(tr.V) / g < 1e-12  # normal acceleration in g
+    assert abs(xdot[2]) < 1e-12  # Q_dot [rad/s^2]
+    np.testing.assert_array_equal(xdot[3:5], 0.0)  # theta_dot = Q = 0, h_dot at gamma = 0
+    np.testing.assert_allclose(xdot[6::2], 0.0, atol=1e-10)  # eta_ddot
+    assert int(tr.iterations) <= 20
+
+
+def test_linearisation_matches_central_differences(model, tr):
+    ss = linearize(model, tr, check=True)
+    assert float(ss.fd_max_rel_diff) < 1e-4  # truncation-limited FD steps (eps^(1/3))
+    np.testing.assert_allclose(np.asarray(tr.A), np.asarray(ss.A), rtol=1e-12, atol=0)
+
+
+def test_trim_derivative_vs_resolved_trims(vehicle, model, tr):
+    """d(alpha, delta_e, phi)/d(x_cg) through the implicit function theorem (jax.jacfwd through
+    the traced solver) against central differences of two re-solved trims."""
+
+    def unknowns(x_cg):
+        veh = eqx.tree_at(lambda v: v.x_cg, vehicle, x_cg)
+        r = trim(PhysicsModel(veh), mach=8.0, altitude=85000.0)
+        return jnp.stack([r.alpha, r.delta_e, r.phi])
+
+    x0 = vehicle.x_cg
+    J = np.asarray(jax.jacfwd(unknowns)(x0))
+    h = 1e-3  # ft
+    fd = (np.asarray(unknowns(x0 + h)) - np.asarray(unknowns(x0 - h))) / (2 * h)
+    np.testing.assert_allclose(J, fd, rtol=1e-5)
+    assert np.all(np.abs(J) > 0)  # the CG really moves the trim (a zero would pass trivially)
