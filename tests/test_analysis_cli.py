@@ -46,6 +46,14 @@ def test_linearize_json_and_figure(capsys, tmp_path):
     assert {m["name"] for m in d["modes"]} == {"short_period", "phugoid", "altitude"}
 
 
+def test_linearize_fd_check_is_opt_in(capsys):
+    rc, d = _json(capsys, ["linearize", *ARGS, "--json"])
+    assert rc == 0 and d["fd_max_rel_diff"] is None
+    rc, d2 = _json(capsys, ["linearize", *ARGS, "--json", "--check-fd"])
+    assert rc == 0 and 0 <= d2["fd_max_rel_diff"] < 1e-6
+    assert d2["A"] == d["A"]
+
+
 def test_simulate_writes_csv_and_figure(capsys, tmp_path):
     csv, fig = tmp_path / "sim.csv", tmp_path / "sim.png"
     rc, d = _json(capsys, ["simulate", *ARGS, "--json", "--duration", "2", "--dt", "0.02",

@@ -20,13 +20,16 @@ def add_parser(subparsers):
     p.add_argument("--plot", metavar="PATH", help="write the pole-zero map (paper Figure 9)")
     p.add_argument("--input", default="delta_e", help="input of the plotted zeros")
     p.add_argument("--output", default="V", help="output of the plotted zeros")
+    p.add_argument("--check-fd", action="store_true",
+                   help="also compare A, B with a central-difference Jacobian "
+                   "(fd_max_rel_diff; compiles a second program)")
     p.set_defaults(func=run)
 
 
-def compute(model, r):
+def compute(model, r, check_fd=False):
     from ..analysis import classify_modes, linearize, poles, transmission_zeros
 
-    ss = linearize(model, r)
+    ss = linearize(model, r, check=check_fd)
     zeros = {}
     for i in ss.inputs:
         for o in ss.outputs:
@@ -43,7 +46,7 @@ def compute(model, r):
         "poles": [[float(v.real), float(v.imag)] for v in p],
         "zeros": zeros,
         "modes": [m.to_dict() for m in classify_modes(ss)],
-        "fd_max_rel_diff": float(ss.fd_max_rel_diff),
+        "fd_max_rel_diff": float(ss.fd_max_rel_diff) if check_fd else None,
         "trim": trim_dict(r),
     }
 
@@ -52,7 +55,7 @@ def run(args):
     model, r = solve_trim(args)
     if not bool(r.converged):
         raise ValueError("cannot linearise: " + r.message())
-    ss, out = compute(model, r)
+    ss, out = compute(model, r, check_fd=args.check_fd)
     if args.plot:
         from ..plotting.linear import plot_pole_zero
 
@@ -71,7 +74,8 @@ def run(args):
               f"zeta {m['damping']:.3g}; {dom})")
     print(f"zeros {args.input}->{args.output}: "
           + ", ".join(f"{a:+.5g}{b:+.5g}j" for a, b in out["zeros"][f"{args.input}->{args.output}"]))
-    print(f"AD vs central-difference Jacobian: max rel diff {out['fd_max_rel_diff']:.2e}")
+    if args.check_fd:
+        print(f"AD vs central-difference Jacobian: max rel diff {out['fd_max_rel_diff']:.2e}")
     if args.plot:
         print(f"figure: {out['figure']}")
     return 0
