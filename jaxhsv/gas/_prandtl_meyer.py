@@ -110,7 +110,7 @@ def prandtl_meyer(M, gamma=1.4):
     return _pm_checked_free(M, gamma)
 
 
-_PM_ITERS = 10  # Newton steps of the inverse Prandtl-Meyer function [ours]: measured, 6 steps
+_PM_ITERS = 6  # Newton steps of the inverse Prandtl-Meyer function [ours]: measured, 6 steps
 # already agree with 40 to 2e-15 (relative) for nu < (1 - 1e-6) nu_max and gamma in [1.05, 1.67];
 # closer to nu_max (M > ~1e5) the problem itself is conditioned as eps nu_max/(nu_max - nu).
 
