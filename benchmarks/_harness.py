@@ -8,6 +8,7 @@ each dict is made with ``record(...)`` below.
 import json
 import os
 import platform
+import re
 import time
 
 import numpy as np
@@ -32,6 +33,23 @@ def time_call(fn, *args, repeat=3, number=1):
     return best
 
 
+def time_loop(fn, items, repeat=3, warmup=1):
+    """The loop-side counterpart of ``time_call``: ``fn(*item)`` for each of ``items`` in a Python
+    loop, blocking on each result; after ``warmup`` untimed calls, the best over ``repeat``
+    passes of the mean seconds per item. Baselines use it so that both sides of a ratio are
+    the same statistic (best of N after warm-up)."""
+    items = list(items)
+    for k in range(warmup):
+        block(fn(*items[k % len(items)]))
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for it in items:
+            block(fn(*it))
+        best = min(best, (time.perf_counter() - t0) / len(items))
+    return best
+
+
 def time_compile(jitted, *args):
     """Seconds to lower + compile ``jitted`` for ``args``; returns (seconds, compiled)."""
     t0 = time.perf_counter()
@@ -39,9 +57,23 @@ def time_compile(jitted, *args):
     return time.perf_counter() - t0, compiled
 
 
+def _auto_meets(target, ratio):
+    # the common form ">= 100x" is checked against ratio; other forms need an explicit flag
+    m = re.fullmatch(r"\s*>=\s*([0-9.eE+]+)\s*x\s*", target or "")
+    if m is None or ratio is None:
+        return None
+    return bool(ratio >= float(m.group(1)))
+
+
 def record(name, *, n, run_s, compile_s=None, baseline_name=None, baseline_s=None, target=None,
-           extra=None):
-    """One result row. ``ratio`` = baseline time / our time (>1 means we are faster)."""
+           meets_target=None, same_work=True, extra=None):
+    """One result row. ``ratio`` = baseline time / our time (>1 means we are faster).
+
+    ``meets_target``: whether the row meets ``target`` (True/False; None where there is no
+    target). Left None with a target of the form ``">= Nx"`` it is computed from ``ratio``; for
+    any other target form the benchmark passes it. ``same_work``: False labels a row whose
+    baseline does not do the same work as our side (the ``baseline`` text then says what differs).
+    """
     row = {
         "name": name,
         "n": int(n),
@@ -52,7 +84,12 @@ def record(name, *, n, run_s, compile_s=None, baseline_name=None, baseline_s=Non
         "baseline_s": None if baseline_s is None else float(baseline_s),
         "ratio": None if baseline_s is None else float(baseline_s / run_s),
         "target": target,
+        "meets_target": None,
+        "same_work": bool(same_work) if baseline_name is not None else None,
     }
+    if target is not None:
+        row["meets_target"] = (bool(meets_target) if meets_target is not None
+                               else _auto_meets(target, row["ratio"]))
     if extra:
         row.update(extra)
     return row
@@ -80,7 +117,8 @@ def machine_info():
 
 
 def print_table(rows):
-    cols = ["name", "n", "compile_s", "run_s", "throughput_per_s", "baseline", "ratio", "target"]
+    cols = ["name", "n", "compile_s", "run_s", "throughput_per_s", "baseline", "ratio", "target",
+            "meets_target"]
     def fmt(v):
         if v is None:
             return "-"

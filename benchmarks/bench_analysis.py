@@ -4,17 +4,32 @@ Rows (Parker's rigid COM by default; set ``JAXHSV_BENCH_FPM=1`` to add the physi
 single trim, whose compile takes minutes on a small CPU):
 - ``trim_single``: one trim after compilation (compile time apart).
 - ``trim_envelope_<N>``: N trims over a Mach x altitude grid in one ``trim_envelope`` call
-  (Newton on all points in one vmap; the warm-started Dogleg scan only for failed points). Baseline: a Python loop of ``scipy.optimize.fsolve`` over the *same*
-  jitted scaled residual (same unknowns, bounds handled by the same reparameterisation), from
-  the same default guess. Target ratio >= 100.
+  (Newton on all points in one vmap; the warm-started Dogleg scan only for failed points).
+  Baseline: a Python loop of ``scipy.optimize.fsolve`` over the *same* jitted scaled residual
+  (same unknowns, bounds handled by the same reparameterisation), from the same default guess,
+  with fsolve's own finite-difference Jacobian: most of that ratio is Python -> XLA dispatch
+  (one call per residual evaluation). Target ratio >= 100.
+- ``trim_envelope_<N>_vs_fsolve_jit_jacobian``: the same trims against the fair baseline, fsolve
+  given the jitted residual and a jitted ``jax.jacfwd`` Jacobian as ``fprime`` (one dispatch per
+  Jacobian instead of one per column). Same target, reported against both.
 - ``linearize_jacfwd`` vs a jitted central-difference Jacobian (vmapped columns):
   time ratio and ``max_rel_diff`` agreement.
 - ``rollouts_<N>x20s``: N batched 20-s rollouts (Tsit5, dt = 0.01 s, 2,000 steps) from
   perturbed trims. Baseline: ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-8) one at a time
-  over the jitted EOM, measured on a subset and scaled to N (``baseline_scaled_from``).
+  over the jitted EOM, measured on a subset and scaled to N (``baseline_scaled_from``). The two
+  are not equally accurate (``same_work: false``), so:
+- ``rollouts_<N>x20s_matched_accuracy``: the same rollouts at our largest fixed step (0.5 s
+  down to 0.01 s) whose error is no larger than the RK45 baseline's, against the same baseline.
+  Both errors (``error_ours``, ``error_baseline``) are measured on the subset against our
+  integrator at dt = 0.00125 s, scaled by 1 ft/s, 1e-4 rad, 1e-4 rad/s, 1e-4 rad, 1 ft. (At
+  dt = 0.01 s ours is ~1e-9, RK45 at rtol 1e-8 ~3e-4: tightening RK45 to 1e-12 still leaves it
+  ~3e-8, so the match is made on our side.)
 - ``rollout_grad``: value-and-gradient of a rollout cost with respect to a feedback gain vector
   relative to the rollout alone (reverse mode, RecursiveCheckpointAdjoint with a checkpoint
-  per step). Target <= 5.
+  per step). Target <= 5 (``meets_target``).
+
+Both sides of every ratio are best of N after a warm-up (``_harness.time_call`` /
+``_harness.time_loop``; the same N on both sides of a row).
 
 ``--quick``: 100 trims, 64 rollouts, 4 solve_ivp runs.
 """
@@ -68,29 +83,40 @@ def _trim_rows(model, quick):
     # Baseline: fsolve over the same jitted residual (in z, the bounded reparameterisation).
     lo, hi = TrimBounds().arrays()
     lo_j, hi_j = jnp.asarray(lo), jnp.asarray(hi)
-    res_j = jax.jit(lambda z, V, h: _scaled_residual(model, V, h, _to_phys(z, lo_j, hi_j))[0])
+    res_z = lambda z, V, h: _scaled_residual(model, V, h, _to_phys(z, lo_j, hi_j))[0]
+    res_j = jax.jit(res_z)
+    jac_j = jax.jit(jax.jacfwd(res_z))
     z0 = np.asarray(_to_z(_default_guess(model, V0, H0, lo_j, hi_j, jnp.float64), lo_j, hi_j))
     a = np.asarray(jax.vmap(model.speed_of_sound)(jnp.asarray(alts)))
     V_grid = machs[:, None] * a[None, :]
-    res_j(jnp.asarray(z0), V0, H0).block_until_ready()
     pts = [(V_grid[i, j], alts[j]) for i in range(n_m) for j in range(n_h)]
-    t0 = time.perf_counter()
-    n_ok_fs = 0
-    sols = []
-    for V, h in pts:
-        f = lambda z, V=V, h=h: np.asarray(res_j(jnp.asarray(z), V, h))
-        z, info, ier, _ = scipy.optimize.fsolve(f, z0, full_output=True, xtol=1e-12)
-        n_ok_fs += int(ier == 1)
-        sols.append(np.asarray(_to_phys(jnp.asarray(z), lo_j, hi_j)))
-    base_s = time.perf_counter() - t0
     ours = np.asarray(env.unknowns).reshape(-1, 3)
     both = (np.asarray(env.result).reshape(-1) == 0)
-    agree = float(np.max(np.abs(ours[both] - np.asarray(sols)[both]))) if both.any() else None
-    rows.append(_harness.record(
-        f"trim_envelope_{n}", n=n, run_s=run_s, compile_s=compile_s,
-        baseline_name="scipy.optimize.fsolve loop (same jitted residual)", baseline_s=base_s,
-        target=">= 100x",
-        extra={"converged": ok, "fsolve_converged": n_ok_fs, "max_abs_diff_vs_fsolve": agree}))
+
+    def fsolve_one(V, h, with_jac):
+        f = lambda z: np.asarray(res_j(jnp.asarray(z), V, h))
+        fp = (lambda z: np.asarray(jac_j(jnp.asarray(z), V, h))) if with_jac else None
+        z, info, ier, _ = scipy.optimize.fsolve(f, z0, fprime=fp, full_output=True, xtol=1e-12)
+        return z, ier
+
+    for with_jac, suffix, label in (
+        (False, "", "scipy.optimize.fsolve loop (same jitted residual, fsolve's FD Jacobian: "
+         "dispatch-bound)"),
+        (True, "_vs_fsolve_jit_jacobian", "scipy.optimize.fsolve loop (same jitted residual, "
+         "jitted jax.jacfwd Jacobian as fprime)"),
+    ):
+        fsolve_one(V0, H0, with_jac)  # warm-up: compiles res_j (and jac_j)
+        base_per_pt = _harness.time_loop(lambda V, h, w=with_jac: fsolve_one(V, h, w), pts,
+                                         repeat=3)
+        out = [fsolve_one(V, h, with_jac) for V, h in pts]
+        n_ok_fs = sum(int(ier == 1) for _, ier in out)
+        sols = np.asarray([np.asarray(_to_phys(jnp.asarray(z), lo_j, hi_j)) for z, _ in out])
+        agree = float(np.max(np.abs(ours[both] - sols[both]))) if both.any() else None
+        rows.append(_harness.record(
+            f"trim_envelope_{n}{suffix}", n=n, run_s=run_s, compile_s=compile_s,
+            baseline_name=label + ", best of 3", baseline_s=base_per_pt * n, target=">= 100x",
+            extra={"converged": ok, "fsolve_converged": n_ok_fs,
+                   "max_abs_diff_vs_fsolve": agree}))
     return rows, r
 
 
@@ -145,8 +171,9 @@ def _rollout_rows(model, r, quick):
     # a stabilising pitch feedback keeps every rollout in the envelope for 20 s
     K = jnp.array([[0.0, 8.0, 3.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0]])
     fb = lambda t, x, K=K: K @ (x - r.x)
-    run1 = lambda x0: simulate(model, x0, 20.0, inputs=r.u, feedback=fb, dt=0.01, n_save=21)
-    batched = jax.jit(jax.vmap(lambda x0: run1(x0).xs))
+    roll = lambda dt: jax.jit(jax.vmap(lambda x0: simulate(
+        model, x0, 20.0, inputs=r.u, feedback=fb, dt=dt, n_save=21).xs))
+    batched = roll(0.01)
     c, _ = _harness.time_compile(batched, x0s)
     out = np.asarray(batched(x0s))
     t = _harness.time_call(batched, x0s, repeat=2)
@@ -154,17 +181,47 @@ def _rollout_rows(model, r, quick):
     rhs_j = jax.jit(lambda x: eom(model, x, r.u + K @ (x - r.x)))
     rhs_j(x0s[0]).block_until_ready()
     rhs = lambda t_, x: np.asarray(rhs_j(jnp.asarray(x)))
-    t0 = time.perf_counter()
-    errs = []
-    for k in range(n_base):
-        s = scipy.integrate.solve_ivp(rhs, (0.0, 20.0), np.asarray(x0s[k]), method="RK45",
-                                      rtol=1e-8, atol=1e-8, t_eval=np.linspace(0, 20, 21))
-        errs.append(np.max(np.abs(s.y.T - out[k]) / np.array([1.0, 1e-4, 1e-4, 1e-4, 1.0])))
-    base = (time.perf_counter() - t0) / n_base * n
-    rows = [_harness.record(f"rollouts_{n}x20s", n=n, run_s=t, compile_s=c,
-                            baseline_name="solve_ivp RK45 one at a time", baseline_s=base,
-                            extra={"baseline_scaled_from": n_base,
-                                   "max_scaled_diff_vs_solve_ivp": float(max(errs))})]
+    t_eval = np.linspace(0, 20, 21)
+    scale = np.array([1.0, 1e-4, 1e-4, 1e-4, 1.0])
+    ivp = lambda k: scipy.integrate.solve_ivp(rhs, (0.0, 20.0), np.asarray(x0s[k]), method="RK45",
+                                              rtol=1e-8, atol=1e-8, t_eval=t_eval).y.T
+    sub = list(range(n_base))
+    per = _harness.time_loop(ivp, [(k,) for k in sub], repeat=2)
+    ys = np.asarray([ivp(k) for k in sub])
+
+    # Accuracy of both sides against one reference: our integrator at an 8x finer step (its own
+    # convergence: dt 0.01 and 0.00125 agree to ~1e-9 scaled, the round-off floor).
+    ref = np.asarray(roll(0.00125)(x0s[:n_base]))
+    err = lambda y: float(np.max(np.abs(y - ref) / scale))
+    err_ours, err_base = err(out[:n_base]), err(ys)
+    common = {"baseline_scaled_from": n_base, "error_baseline": err_base,
+              "error_reference": "Tsit5 dt 0.00125 s; max over states of |x - x_ref| / "
+              "(1 ft/s, 1e-4 rad, 1e-4 rad/s, 1e-4 rad, 1 ft) at the 21 saved times",
+              "max_scaled_diff_vs_solve_ivp": float(np.max(np.abs(ys - out[:n_base]) / scale))}
+    base_name = f"solve_ivp RK45 rtol=atol=1e-8 one at a time (best of 2, scaled from {n_base})"
+    rows = [_harness.record(
+        f"rollouts_{n}x20s", n=n, run_s=t, compile_s=c, baseline_name=base_name,
+        baseline_s=per * n, same_work=False,
+        extra={**common, "dt": 0.01, "error_ours": err_ours,
+               "note": "not matched: our fixed step is far more accurate than the baseline"})]
+
+    # Matched accuracy: our largest step (dividing the 1-s save interval) whose error is still
+    # no larger than the baseline's, timed the same way.
+    dt_m = None
+    for dt in (0.5, 0.25, 0.2, 0.1, 0.05, 0.02, 0.01):
+        e = err(np.asarray(roll(dt)(x0s[:n_base])))
+        if e <= err_base:
+            dt_m, err_m = dt, e
+            break
+    if dt_m is not None:
+        bm = roll(dt_m)
+        cm, _ = _harness.time_compile(bm, x0s)
+        bm(x0s)
+        rows.append(_harness.record(
+            f"rollouts_{n}x20s_matched_accuracy", n=n, run_s=_harness.time_call(bm, x0s, repeat=2),
+            compile_s=cm, baseline_name=base_name, baseline_s=per * n,
+            extra={**common, "dt": dt_m, "error_ours": err_m,
+                   "note": "our largest dt in 0.01..0.5 s with error <= the baseline's"}))
 
     # gradient of a rollout cost w.r.t. the feedback gains vs the rollout itself
     def cost(Kv, x0):
@@ -182,6 +239,7 @@ def _rollout_rows(model, r, quick):
     tg = _harness.time_call(g, K, x0s[1], repeat=5)
     rows.append(_harness.record("rollout_grad", n=1, run_s=tg, compile_s=cg,
                                 baseline_name="rollout alone", baseline_s=tf, target="<= 5x",
+                                meets_target=tg / tf <= 5.0, same_work=False,
                                 extra={"grad_over_rollout": tg / tf,
                                        "rollout_compile_s": cf}))
     return rows

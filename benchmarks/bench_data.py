@@ -7,7 +7,10 @@ Rows:
   for 10^5 and 10^6 samples (to show memory flat in N), and the physics-based model (FPM) on
   fewer samples (it is ~1000x more expensive per point; samples/s is the number to compare).
   Baseline: the same model evaluated point by point with a jitted single-point function (a
-  Python loop), extrapolated to N.
+  Python loop, all of L, D, T, M, N per point), extrapolated to N. It writes nothing, so these
+  rows are labelled ``same_work: false``. Both sides are best of ``repeat`` (3) after a warm-up:
+  the generation is run ``repeat`` times in the child (``compile_s`` from the first run,
+  ``run_s`` the best), the loop with ``_harness.time_loop``.
 - ``fit_optax_<N>`` / ``fit_lstsq_<N>``: all seven forces of eq. 30 fitted on the 10^6-sample
   database; optax (Adam then L-BFGS on the residuals, cross-check off) vs the exact solve;
   ``max_rel_diff`` their agreement. Times are of a second call (compile excluded; reported
@@ -39,30 +42,34 @@ from jaxhsv.data import generate_to_file, table1
 from jaxhsv.cli._database import make_model
 model = make_model({model!r})
 design = table1(seed=0)
-rep = generate_to_file(model, design, {n}, out={out!r}, chunk_size={chunk}, progress=False)
-# baseline: one point at a time through a jitted single-point function
+from benchmarks import _harness
+reps = [generate_to_file(model, design, {n}, out={out!r}, chunk_size={chunk}, progress=False)
+        for _ in range({repeat})]
+rep = reps[0]  # compile time of the first run; run time: best of the runs
+run_s = min(r.run_s for r in reps)
+# baseline: one point at a time through a jitted single-point function (every force output)
 import jax.numpy as jnp
 p = design.points({n_base})
 z = lambda i, pre: jnp.asarray([p[pre + "1"][i], p[pre + "2"][i], p[pre + "3"][i]])[: model.n_modes]
-f = jax.jit(lambda V, h, a, e, ed, de, ph: model.forces(V, h, a, 0.0, e, ed, de, ph).L)
-f(p["V"][0], p["h"][0], p["alpha"][0], z(0, "eta"), z(0, "eta_dot"), p["delta_e"][0],
-  p["phi"][0]).block_until_ready()
-t0 = time.perf_counter()
-for i in range({n_base}):
-    f(p["V"][i], p["h"][i], p["alpha"][i], z(i, "eta"), z(i, "eta_dot"), p["delta_e"][i],
-      p["phi"][i]).block_until_ready()
-base = (time.perf_counter() - t0) / {n_base}
+def _all(V, h, a, e, ed, de, ph):
+    F = model.forces(V, h, a, 0.0, e, ed, de, ph)
+    return F.L, F.D, F.T, F.M, F.N
+f = jax.jit(_all)
+items = [(p["V"][i], p["h"][i], p["alpha"][i], z(i, "eta"), z(i, "eta_dot"), p["delta_e"][i],
+          p["phi"][i]) for i in range({n_base})]
+base = _harness.time_loop(f, items, repeat={repeat})
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-print(json.dumps(dict(compile_s=rep.compile_s, run_s=rep.run_s, n_invalid=rep.n_invalid,
+print(json.dumps(dict(compile_s=rep.compile_s, run_s=run_s, n_invalid=rep.n_invalid,
                       n_devices=rep.n_devices, peak_rss_mb=rss, base_per_sample_s=base,
                       file_mb=os.path.getsize({out!r}) / 2**20)))
 """
 
 
-def _gen_row(model, n, tmp, chunk=8192, n_base=200):
+def _gen_row(model, n, tmp, chunk=8192, n_base=200, repeat=3):
     out = os.path.join(tmp, f"db_{model}_{n}.npz")
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    code = _CHILD.format(root=root, model=model, n=n, out=out, chunk=chunk, n_base=n_base)
+    code = _CHILD.format(root=root, model=model, n=n, out=out, chunk=chunk, n_base=n_base,
+                         repeat=repeat)
     env = dict(os.environ, JAX_ENABLE_X64="1")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     if p.returncode != 0:
@@ -75,8 +82,10 @@ def _gen_row(model, n, tmp, chunk=8192, n_base=200):
         n=n,
         run_s=r["run_s"],
         compile_s=r["compile_s"],
-        baseline_name="jitted single-point Python loop (extrapolated)",
+        baseline_name=f"jitted single-point Python loop, all forces (best of {repeat}, extrapolated); "
+        "evaluation only: no chunk files, no assembly, no checksum",
         baseline_s=r["base_per_sample_s"] * n,
+        same_work=False,
         extra={
             "model": model,
             "peak_rss_mb": r["peak_rss_mb"],
@@ -84,6 +93,7 @@ def _gen_row(model, n, tmp, chunk=8192, n_base=200):
             "n_devices": r["n_devices"],
             "file_mb": r["file_mb"],
             "includes": "evaluation + chunk files + final assembly with SHA-256",
+            "repeat": repeat,
         },
     )
     return out, row

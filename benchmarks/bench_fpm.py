@@ -1,10 +1,11 @@
 """Physics-based model throughput: all effects on, random Table 1 points, f64 and f32.
 
 Reports compile time apart from run time, points/s, the ratio against a Python loop over the
-jitted single-point function (a few hundred calls timed and scaled to the batch), XLA's FLOP
+jitted single-point function (a few hundred calls timed and scaled to the batch; best of the
+same number of passes after a warm-up as the batched side), XLA's FLOP
 count per point and the achieved fraction of this machine's measured peak (a large f64/f32
 matmul timed in the same run). Target (issue 4): >= 1e5 points/s in f64 on 2 cores, compile
-<= 10 s.
+<= 10 s; each row carries ``meets_target`` (f32 rows: the compile part only).
 """
 
 import time
@@ -49,6 +50,7 @@ def run(quick: bool = False):
     import jax
     import jax.numpy as jnp
 
+    from jaxhsv._results import INVALID
     from jaxhsv.models.fpm import PhysicsModel
     from jaxhsv.vehicle import literature_vehicle
 
@@ -79,11 +81,9 @@ def run(quick: bool = False):
         c1 = single.lower(mdl, xb[0]).compile()
         c1_s = time.perf_counter() - t0
         nloop = 50 if quick else 300
-        _harness.block(c1(mdl, xb[0]))
-        t0 = time.perf_counter()
-        for i in range(nloop):
-            _harness.block(c1(mdl, xb[i % nb]))
-        per_call = (time.perf_counter() - t0) / nloop
+        repeat = 3 if quick else 2  # passes on both sides (the 1e6 batch takes ~1 min a pass)
+        per_call = _harness.time_loop(c1, [(mdl, xb[i % nb]) for i in range(nloop)],
+                                      repeat=repeat)
         for n in sizes:
             xs = jnp.asarray(_points(n, dtype, seed=1))
             nchunks = max(1, n // nb)
@@ -95,13 +95,18 @@ def run(quick: bool = False):
                 return out
 
             _harness.block(run_all())
-            t = _harness.time_call(run_all, repeat=2 if not quick else 3)
-            valid = int(np.sum((np.asarray(comp(mdl, xs[:nb])[1]) & 0x7F) == 0))
+            t = _harness.time_call(run_all, repeat=repeat)
+            valid = int(np.sum((np.asarray(comp(mdl, xs[:nb])[1]) & int(INVALID)) == 0))
+            if dtype == np.float64:
+                target, met = ">=1e5 pts/s f64, compile<=10 s", n / t >= 1e5 and c_s <= 10.0
+            else:
+                target, met = "compile<=10 s", c_s <= 10.0
             fpp = flops_chunk / nb
             rows.append(_harness.record(
                 f"fpm_{np.dtype(dtype).name}_n{n}", n=n, run_s=t, compile_s=c_s,
-                baseline_name=f"python loop of jitted single point ({nloop} calls, scaled)",
-                baseline_s=per_call * n, target=">=1e5 pts/s f64, compile<=10 s",
+                baseline_name=f"python loop of jitted single point ({nloop} calls, best of "
+                f"{repeat}, scaled)",
+                baseline_s=per_call * n, target=target, meets_target=met,
                 extra={"dtype": np.dtype(dtype).name, "chunk": nb,
                        "single_compile_s": c1_s, "single_call_s": per_call,
                        "flops_per_point": fpp,

@@ -28,6 +28,8 @@ def _points(n, seed=0):
 
 
 def _time_numpy(fn, *args, repeat=3):
+    """Best of ``repeat`` after one warm-up call: the statistic ``_harness.time_call`` uses."""
+    fn(*(a[:100] for a in args))
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -46,7 +48,7 @@ def run(quick: bool = False):
 
     n = 10_000 if quick else 1_000_000
     n_base = min(n, 100_000)  # pygasflow subset for beta_from_mach_theta (linear scaling to n)
-    n_solver = min(n, 20_000)  # the full solver is ~1.4 ms/point: 20k points take ~30 s
+    n_solver = min(n, 20_000)  # subset for the full solver (~0.3 ms/point: ~6 s per pass)
     M, th = _points(n)
     Mj, thj = jnp.asarray(M), jnp.asarray(th)
     rows = []
@@ -57,16 +59,16 @@ def run(quick: bool = False):
     run_s = _harness.time_call(comp, Mj, thj)
     base = _time_numpy(
         lambda m, t: oblique_shockwave_solver("mu", m, "theta", t / D, flag="weak", to_dict=True),
-        M[:n_base],
-        th[:n_base],
-        repeat=2 if not quick else 3,
-    ) * (n / n_base)
+        M[:n_solver],
+        th[:n_solver],
+        repeat=3,
+    ) * (n / n_solver)
     # agreement on the baseline subset (reported, not asserted)
     ref = oblique_shockwave_solver(
-        "mu", M[:n_base], "theta", th[:n_base] / D, flag="weak", to_dict=True
+        "mu", M[:n_solver], "theta", th[:n_solver] / D, flag="weak", to_dict=True
     )
     ours = comp(Mj, thj)
-    err = float(np.max(np.abs(np.asarray(ours.beta[:n_base]) / D - ref["beta"]) / ref["beta"]))
+    err = float(np.max(np.abs(np.asarray(ours.beta[:n_solver]) / D - ref["beta"]) / ref["beta"]))
     rows.append(
         _harness.record(
             "oblique_shock f64 (beta, M2, 4 ratios)",

@@ -2,12 +2,12 @@
 
 Random flight conditions around the Mach 8, 85,000 ft trim (M 6-10, delta_fb -2..12 deg,
 phi 0..0.8, T/p fixed at 85 kft), vmapped and jitted; compile time apart from run time;
-float64 and float32; the ratio against a Python loop over the jitted single-point call
-measured in the same run (per point, on a subset).
+float64 and float32; the ratio against a Python loop over the jitted single-point call in the
+same dtype, measured in the same run (per point, on a subset). Both sides are best of 3 after a
+warm-up (``_harness.time_call`` / ``_harness.time_loop``).
 """
 
 import math
-import time
 
 import numpy as np
 
@@ -37,16 +37,12 @@ def run(quick: bool):
     n_loop = 50 if quick else 300
     rows = []
 
-    # baseline: Python loop over the jitted single-point function (compiled beforehand)
     single = jax.jit(one)
-    M, d, phi = _points(n_loop, seed=1)
-    _harness.block(single(M[0], d[0], phi[0]))
-    t0 = time.perf_counter()
-    for i in range(n_loop):
-        _harness.block(single(M[i], d[i], phi[i]))
-    loop_per_point = (time.perf_counter() - t0) / n_loop
-
     for dtype in (jnp.float64, jnp.float32):
+        # baseline: Python loop over the jitted single-point function in the same dtype
+        # (compiled by the warm-up call), best of 3 passes as on our side
+        pts = [tuple(jnp.asarray(a, dtype) for a in p) for p in zip(*_points(n_loop, seed=1))]
+        loop_per_point = _harness.time_loop(single, pts, repeat=3)
         M, d, phi = (jnp.asarray(a, dtype) for a in _points(n))
         compile_s, compiled = _harness.time_compile(batched, M, d, phi)
         run_s = _harness.time_call(compiled, M, d, phi, repeat=3)
@@ -58,7 +54,8 @@ def run(quick: bool):
                 n=n,
                 run_s=run_s,
                 compile_s=compile_s,
-                baseline_name="python loop over jitted single point (same run, per point x n)",
+                baseline_name=f"python loop over jitted single point, {jnp.dtype(dtype).name} "
+                "(same run, best of 3, per point x n)",
                 baseline_s=loop_per_point * n,
                 extra={"valid_points": valid, "loop_points_timed": n_loop},
             )

@@ -4,10 +4,10 @@ A batch of random non-uniform beams (log-Legendre m and EI, two point masses; n_
 vmapped and jitted: frequencies alone, and frequencies with their gradient with respect to every
 beam field (jacrev). Compile time apart from run time. Baseline measured in the same run: a
 NumPy/SciPy loop that assembles the same mass/stiffness matrices and calls
-``scipy.linalg.eigh(K, M)`` per beam (per beam x n).
+``scipy.linalg.eigh(K, M)`` per beam (per beam x n), best of 3 passes after a warm-up like our
+side. The baseline computes frequencies only: the "omega + jacrev" row is labelled
+``same_work: false`` (its ratio includes the gradient we compute and the baseline does not).
 """
-
-import time
 
 import numpy as np
 
@@ -71,14 +71,15 @@ def run(quick: bool):
         return np.sqrt(np.abs(lam[2:5]))
 
     p = _params(n_loop, seed=1)
-    t0 = time.perf_counter()
-    ref = np.array([scipy_one(*(a[i] for a in p)) for i in range(n_loop)])
-    loop_per_beam = (time.perf_counter() - t0) / n_loop
+    items = [tuple(a[i] for a in p) for i in range(n_loop)]
+    loop_per_beam = _harness.time_loop(scipy_one, items, repeat=3)
+    ref = np.array([scipy_one(*it) for it in items])
     ours = np.asarray(jax.jit(jax.vmap(omega))(*(jnp.asarray(a) for a in p)))
     max_rel = float(np.max(np.abs(ours / ref - 1.0)))
 
     rows = []
-    for name, fn in (("modes omega", omega), ("modes omega + jacrev", omega_and_grad)):
+    for name, fn, same in (("modes omega", omega, True),
+                           ("modes omega + jacrev", omega_and_grad, False)):
         batched = jax.jit(jax.vmap(fn))
         args = tuple(jnp.asarray(a) for a in _params(n))
         compile_s, compiled = _harness.time_compile(batched, *args)
@@ -89,8 +90,10 @@ def run(quick: bool):
                 n=n,
                 run_s=run_s,
                 compile_s=compile_s,
-                baseline_name="numpy assembly + scipy.linalg.eigh loop (same run, per beam x n)",
+                baseline_name="numpy assembly + scipy.linalg.eigh loop (same run, best of 3, "
+                "per beam x n)" + ("" if same else "; frequencies only, no gradient"),
                 baseline_s=loop_per_beam * n,
+                same_work=same,
                 extra={"max_rel_diff_vs_scipy": max_rel, "loop_beams_timed": n_loop},
             )
         )
