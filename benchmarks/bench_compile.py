@@ -8,6 +8,11 @@ this measures in a *fresh process* with the persistent compilation cache off:
 - trace, lower and XLA compile seconds (``jax.jit(f).trace(...).lower().compile()``),
 - the run time (best of N after a warm-up call) and the process's peak RSS.
 
+Then whole commands as a user runs them (`run_end_to_end`): ``jaxhsv trim`` and ``jaxhsv
+linearize`` at Table 7 with an empty and a warm persistent cache, the README's twelve-line example
+and ``jaxhsv reproduce --quick`` with an empty cache: wall time and peak RSS, against issue 10's
+targets.
+
 Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.bench_compile``).
 Each program is a separate child process (``--child NAME``) so its peak RSS and its cold compile
 are its own. There is no baseline to take a ratio against in the same run: the "before" column
@@ -29,12 +34,12 @@ COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "rollout_200_grad": 10.0
 
 
 def _count_eqns(jaxpr):
-    import jax
+    from jax.extend.core import jaxprs_in_params
 
     n = 0
     for eqn in jaxpr.eqns:
         n += 1
-        for sub in jax.core.jaxprs_in_params(eqn.params):
+        for sub in jaxprs_in_params(eqn.params):
             n += _count_eqns(sub)
     return n
 
@@ -154,6 +159,79 @@ def _arrays_jit(f, args):
     return jax.jit(lambda d: f(*eqx.combine(d, static))), (dyn,), 1
 
 
+#: Issue 10 targets for whole commands (wall seconds, cold = empty persistent cache).
+E2E_TARGETS = {
+    "cli_trim_cold": 15.0, "cli_trim_warm": 4.0, "cli_linearize_cold": 15.0,
+    "cli_linearize_warm": 4.0, "readme_example": 25.0, "reproduce_quick_cold": 60.0,
+}
+RSS_TARGETS_MB = {"cli_trim_cold": 1536.0, "readme_example": 1536.0}
+
+
+def _readme_example(root):
+    """The README's "Python in twelve lines" block, as a user would paste it."""
+    text = open(os.path.join(root, "README.md")).read()
+    block = text.split("## Python in twelve lines", 1)[1].split("```python", 1)[1]
+    return block.split("```", 1)[0]
+
+
+def _timed(cmd, env, cwd):
+    """Wall seconds and peak RSS [MB] of one child process (a fresh wait4 per child)."""
+    t0 = time.perf_counter()
+    p = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t0
+    err = p.stderr.read()
+    p.stderr.close()
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"{cmd[:3]} failed: {err.strip().splitlines()[-1:]}")
+    return wall, usage.ru_maxrss / 1024.0
+
+
+def run_end_to_end():
+    """Whole commands as a user runs them: the CLI trim and linearize at Table 7 with an empty
+    and then a warm persistent cache, the README example (no persistent cache, as pasted),
+    ``jaxhsv reproduce --quick`` with an empty cache."""
+    import shutil
+    import tempfile
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    exe = os.path.join(os.path.dirname(sys.executable), "jaxhsv")
+    cli = [exe] if os.path.exists(exe) else [sys.executable, "-m", "jaxhsv"]
+    cond = ["--model", "fpm", "--mach", "8", "--altitude-ft", "85000", "--json"]
+    rows = []
+    tmp = tempfile.mkdtemp(prefix="jaxhsv_bench_e2e_")
+    try:
+        base = dict(os.environ)
+        base.pop("XLA_FLAGS", None)
+        for cmd in ("trim", "linearize"):
+            env = dict(base, JAXHSV_CACHE_DIR=os.path.join(tmp, f"cache_{cmd}"))
+            for kind in ("cold", "warm"):
+                wall, rss = _timed(cli + [cmd] + cond, env, tmp)
+                rows.append({"name": f"cli_{cmd}_{kind}", "wall_s": wall, "peak_rss_mb": rss})
+        script = os.path.join(tmp, "readme_example.py")
+        with open(script, "w") as f:
+            f.write(_readme_example(root))
+        wall, rss = _timed([sys.executable, script], dict(base, JAXHSV_CACHE_DIR="off"), tmp)
+        rows.append({"name": "readme_example", "wall_s": wall, "peak_rss_mb": rss})
+        env = dict(base, JAXHSV_CACHE_DIR=os.path.join(tmp, "cache_reproduce"))
+        wall, rss = _timed(cli + ["reproduce", "--quick", "--out", os.path.join(tmp, "rq")],
+                           env, tmp)
+        rows.append({"name": "reproduce_quick_cold", "wall_s": wall, "peak_rss_mb": rss})
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    for r in rows:
+        t = E2E_TARGETS.get(r["name"])
+        m = RSS_TARGETS_MB.get(r["name"])
+        r["target"] = (f"wall <= {t} s" if t else "") + (f", rss <= {m:.0f} MB" if m else "")
+        r["meets_target"] = bool((t is None or r["wall_s"] <= t)
+                                 and (m is None or r["peak_rss_mb"] <= m))
+        r["load_avg_1min"] = os.getloadavg()[0]
+        print(f"  {r['name']:22s} wall {r['wall_s']:6.2f} s  rss {r['peak_rss_mb']:6.0f} MB  "
+              f"{r['target']}: {'met' if r['meets_target'] else 'MISSED'}", flush=True)
+    return rows
+
+
 def run(quick: bool = False):
     rows = []
     names = PROGRAMS if not quick else ("forces", "jacfwd_forces", "trim")
@@ -171,11 +249,14 @@ def run(quick: bool = False):
         row["target"] = None if tgt is None else f"compile <= {tgt} s"
         row["meets_target"] = None if tgt is None else bool(row["compile_s"] <= tgt)
         row["load_avg_1min"] = os.getloadavg()[0]
+        row["xla_flags"] = "jaxhsv default (jaxhsv._xla.FLAGS)"
         rows.append(row)
         print(f"  {name:18s} eqns {row['jaxpr_eqns']:6d}  hlo {row['stablehlo_lines']:6d}  "
               f"trace {row['trace_s']:.2f}  lower {row['lower_s']:.2f}  "
               f"compile {row['compile_s']:.2f} s  run {row['run_s'] * 1e3:.3f} ms  "
               f"rss {row['peak_rss_mb']:.0f} MB", flush=True)
+    if not quick:
+        rows += run_end_to_end()
     return rows
 
 
