@@ -20,3 +20,10 @@ from ._trim import (
     trim as trim,
     trim_envelope as trim_envelope,
 )
+from ._envelope import (
+    LinearEnvelope as LinearEnvelope,
+    linearize_envelope as linearize_envelope,
+    load_envelope as load_envelope,
+    save_envelope as save_envelope,
+    save_envelope_mat as save_envelope_mat,
+)

@@ -17,6 +17,7 @@ COMMANDS = [
     "modes",
     "trim",
     "linearize",
+    "envelope",
     "simulate",
     "database",
     "fit",

@@ -1,0 +1,150 @@
+"""``jaxhsv envelope``: trims and linear models over a Mach x altitude grid (issue 12)."""
+
+import os
+import time
+
+from ._common import add_vehicle_arg, print_json
+from ._trimargs import MODELS
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "envelope",
+        help="trim and linearise over a Mach x altitude grid; one .npz (+ .mat, maps)",
+        description=(
+            "Trim the model over an NM x NH grid of Mach (LO..HI) and altitude (LO..HI ft) in "
+            "one compiled call, and at every converged point take the linear model (A, B, C, "
+            "D), its poles, the modes (short period, phugoid, altitude, flexible pairs) and the "
+            "zeros delta_e -> V, gamma, h. Writes one .npz with a JSON header and provenance "
+            "(atomically); --mat also writes a MATLAB file, --plot the maps. Exit status 0 if "
+            "at least one point trimmed, 1 if none did, 2 for bad input."
+        ),
+    )
+    p.add_argument("--model", choices=MODELS, default="fpm", help="force model (default fpm)")
+    p.add_argument("--mach", type=float, nargs=2, required=True, metavar=("LO", "HI"),
+                   help="Mach range (each > 1)")
+    p.add_argument("--altitude-ft", type=float, nargs=2, required=True, metavar=("LO", "HI"),
+                   help="altitude range [ft] (-16,404 ... 282,152)")
+    p.add_argument("--grid", type=int, nargs=2, required=True, metavar=("NM", "NH"),
+                   help="number of Mach and altitude values (each >= 1; 1 takes LO)")
+    p.add_argument("--out", required=True, metavar="FILE", help="output .npz file")
+    add_vehicle_arg(p)
+    p.add_argument("--coeffs", metavar="FILE",
+                   help="with --model fitted-com: a coefficient file from `jaxhsv fit --out`")
+    p.add_argument("--mat", metavar="FILE", help="also write a MATLAB .mat file (scipy.io)")
+    p.add_argument("--plot", metavar="FILE",
+                   help="also write the maps (alpha, delta_e, phi, short period, phugoid, zeros)")
+    p.add_argument("--json", action="store_true",
+                   help="print a JSON summary (n_points, n_converged, failures, points, file)")
+    p.set_defaults(func=run)
+
+
+def _axis(flag, lo, hi, n, vmin, vmin_open, vmax, unit=""):
+    import numpy as np
+
+    from .._validate import check_range
+
+    if n < 1:
+        raise ValueError(f"--grid: {n} {flag} values requested; give at least 1")
+    check_range(flag, np.array([lo, hi]), vmin, vmax, lo_open=vmin_open, unit=unit)
+    if lo > hi:
+        raise ValueError(f"{flag} LO HI = {lo:g} {hi:g}: LO must not exceed HI")
+    if lo == hi and n > 1:
+        raise ValueError(f"{flag} LO HI = {lo:g} {hi:g} with {n} values: give LO < HI or "
+                         "a grid of 1")
+    return np.linspace(lo, hi, n) if n > 1 else np.array([lo])
+
+
+def _check_out(flag, path, suffixes=None):
+    if path is None:
+        return
+    if os.path.isdir(path):
+        raise ValueError(f"{flag} {path}: is a directory; give a file name")
+    d = os.path.dirname(os.path.abspath(path))
+    parent = d
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
+        raise ValueError(f"{flag} {path}: cannot write in {parent}")
+    if suffixes is not None:
+        ext = os.path.splitext(path)[1].lower().lstrip(".")
+        if ext not in suffixes:
+            raise ValueError(f"{flag} {path}: unsupported file type {ext!r}; use one of "
+                             + ", ".join(sorted(suffixes)))
+
+
+def run(args):
+    from ..analysis import linearize_envelope, save_envelope, save_envelope_mat
+    from ..analysis._envelope import envelope_provenance
+    from ..models.registry import get_model
+
+    machs = _axis("--mach", *args.mach, args.grid[0], 1.0, True, None)
+    alts = _axis("--altitude-ft", *args.altitude_ft, args.grid[1], -16404.0, False, 282152.0,
+                 unit="ft")
+    _check_out("--out", args.out)
+    _check_out("--mat", args.mat, {"mat"})
+    if args.plot:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        _check_out("--plot", args.plot, set(FigureCanvasBase.get_supported_filetypes()))
+    paths = [p for p in (args.out, args.mat, args.plot) if p]
+    if len(set(map(os.path.abspath, paths))) != len(paths):
+        raise ValueError("--out, --mat and --plot must be different files")
+    model = get_model(args.model, vehicle=args.vehicle, coeffs=args.coeffs)
+
+    t0 = time.perf_counter()
+    env = linearize_envelope(model, machs, alts)
+    wall = time.perf_counter() - t0
+    prov = envelope_provenance(
+        model, machs, alts,
+        options={"model": args.model, "vehicle": args.vehicle if args.model == "fpm" else None,
+                 "coeffs": os.path.abspath(args.coeffs) if args.coeffs else None,
+                 "mach_range": list(args.mach), "altitude_ft_range": list(args.altitude_ft),
+                 "grid": list(args.grid)},
+        extra={"wall_s": wall})
+    written = []
+    try:
+        written.append(save_envelope(args.out, env, prov))
+        if args.mat:
+            written.append(save_envelope_mat(args.mat, env, prov))
+        if args.plot:
+            from ..plotting.envelope import plot_envelope_maps
+
+            written.append(os.fspath(plot_envelope_maps(
+                env, args.plot, title=f"jaxhsv envelope, model {args.model}")))
+    except OSError as exc:
+        for p in written:  # all or nothing: no partial set of outputs
+            if os.path.exists(p):
+                os.unlink(p)
+        raise ValueError(f"cannot write {exc.filename or args.out}: {exc.strerror or exc}") from exc
+    if args.json:
+        out = env.summary()
+        out["file"] = os.fspath(args.out)
+        print_json(out)
+    else:
+        _print_text(env, args, wall, written)
+    return 0 if env.n_converged else 1
+
+
+def _print_text(env, args, wall, written):
+    import numpy as np
+
+    ok = env.converged
+    print(f"envelope: {env.n_converged} of {ok.size} points trimmed (Mach {args.mach[0]:g}-"
+          f"{args.mach[1]:g}, {args.altitude_ft[0]:,.0f}-{args.altitude_ft[1]:,.0f} ft, grid "
+          f"{args.grid[0]} x {args.grid[1]}) in {wall:.1f} s")
+    if env.n_converged:
+        def rng(a, what):
+            a = a[ok & np.isfinite(a)]
+            pos = a[a > 0]
+            s = f"{what}: > 0 at {pos.size} of {a.size} trimmed points"
+            return s + (f" ({pos.min():+.4g} ... {pos.max():+.4g} 1/s)" if pos.size else "")
+
+        print("  " + rng(env.short_period_pole, "short-period pole"))
+        print("  " + rng(env.phugoid_real, "phugoid real part"))
+        for pair in (("delta_e", "V"), ("delta_e", "gamma"), ("delta_e", "h")):
+            print("  " + rng(env.rightmost_zero(pair), f"zero {pair[0]}->{pair[1]}"))
+    for f in env.failures():
+        print(f"  not trimmed at Mach {f['mach']:.4g}, {f['altitude_ft']:,.0f} ft: {f['reason']}")
+    for p in written:
+        print(f"wrote {p}")
