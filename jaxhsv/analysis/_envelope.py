@@ -146,7 +146,7 @@ class LinearEnvelope:
 
     def point(self, i: int, j: int) -> TrimResult:
         """The unbatched ``TrimResult`` at grid point (i, j)."""
-        return jax.tree_util.tree_map(lambda a: a[i, j], self.trim)
+        return _at(self.trim, i, j)
 
     def state_space(self, i: int, j: int) -> StateSpace:
         """The ``StateSpace`` at grid point (i, j) (ValueError where the trim did not converge)."""
@@ -284,6 +284,11 @@ def linearize_envelope(
     return _analyse(model.n_modes, ms, hs, res)
 
 
+def _at(tree, i, j):
+    """Grid point (i, j) of a batched pytree."""
+    return jax.tree_util.tree_map(lambda a: a[i, j], tree)
+
+
 def _analyse(n_modes, ms, hs, res: TrimResult) -> LinearEnvelope:
     n_m, n_h = ms.size, hs.size
     n = 5 + 2 * n_modes
@@ -304,7 +309,7 @@ def _analyse(n_modes, ms, hs, res: TrimResult) -> LinearEnvelope:
     for i in range(n_m):
         for j in range(n_h):
             if not ok[i, j]:
-                reasons[i][j] = jax.tree_util.tree_map(lambda a: a[i, j], res).message()
+                reasons[i][j] = _at(res, i, j).message()
                 continue
             ss = StateSpace(A=A[i, j], B=B[i, j], C=C[i, j], D=D[i, j], x0=res.x[i, j],
                             u0=res.u[i, j], fd_max_rel_diff=np.asarray(np.nan), states=names)
@@ -414,14 +419,15 @@ def read_envelope_header(path) -> dict:
     """The JSON header of an envelope file (ValueError if it is not one; FileNotFoundError)."""
     try:
         with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
-            if HEADER_KEY not in z.files:
-                raise ValueError(f"{path}: not a jaxhsv envelope file (no {HEADER_KEY} entry)")
-            header = json.loads(bytes(z[HEADER_KEY]).decode())
-    except (ValueError, FileNotFoundError):
+            header = (json.loads(bytes(z[HEADER_KEY]).decode()) if HEADER_KEY in z.files
+                      else None)
+    except FileNotFoundError:
         raise
-    except Exception as exc:  # zipfile.BadZipFile, EOFError, OSError, ...
+    except Exception as exc:  # not a zip (np.load: ValueError), BadZipFile, EOFError, OSError
         raise ValueError(f"{path}: cannot read the envelope header ({type(exc).__name__}: "
                          f"{exc}); the file is truncated, corrupted or not an envelope") from exc
+    if not isinstance(header, dict):
+        raise ValueError(f"{path}: not a jaxhsv envelope file (no {HEADER_KEY} entry)")
     if header.get("format") != FORMAT:
         raise ValueError(f"{path}: not a jaxhsv envelope file (format={header.get('format')!r})")
     if int(header.get("format_version", 0)) != FORMAT_VERSION:
@@ -444,7 +450,11 @@ def load_envelope(path) -> LinearEnvelope:
         for k, meta in header["fields"].items():
             if k not in z.files:
                 raise ValueError(f"{path}: field {k!r} is missing (file truncated?)")
-            a = z[k]
+            try:
+                a = z[k]
+            except Exception as exc:  # zipfile.BadZipFile (CRC), EOFError, ...
+                raise ValueError(f"{path}: field {k!r} cannot be read ({type(exc).__name__}: "
+                                 f"{exc}); the file is truncated or corrupted") from exc
             if list(a.shape) != meta["shape"] or dio.sha256_array(a) != meta["sha256"]:
                 raise ValueError(f"{path}: field {k!r} fails its shape/SHA-256 check: the file "
                                  "is corrupted")
@@ -457,7 +467,7 @@ def load_envelope(path) -> LinearEnvelope:
     for i in range(ms.size):
         for j in range(hs.size):
             if not ok[i, j]:
-                reasons[i][j] = jax.tree_util.tree_map(lambda a: a[i, j], res).message()
+                reasons[i][j] = _at(res, i, j).message()
     modes = header["modes"]
     return LinearEnvelope(
         machs=ms, altitudes=hs, trim=res, A=arrs["A"], B=arrs["B"], C=arrs["C"], D=arrs["D"],
