@@ -47,7 +47,7 @@ def compute(model, r, check_fd=False):
         "zeros": zeros,
         "modes": [m.to_dict() for m in classify_modes(ss)],
         "fd_max_rel_diff": float(ss.fd_max_rel_diff) if check_fd else None,
-        "trim": trim_dict(r),
+        "trim": trim_dict(r, model),
     }
 
 

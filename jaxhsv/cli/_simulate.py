@@ -70,7 +70,7 @@ def run(args):
         fig = os.fspath(plot_response(sol, args.figure,
                                       title=f"{args.model}: {args.input} on {args.channel}"))
     out = {
-        "trim": trim_dict(r),
+        "trim": trim_dict(r, model),
         "result": int(sol.result),
         "messages": describe_sim(sol.result),
         "t_exit": None if not np.isfinite(float(sol.t_exit)) else float(sol.t_exit),

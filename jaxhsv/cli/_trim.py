@@ -15,8 +15,8 @@ def add_parser(subparsers):
 
 
 def run(args):
-    _, r = solve_trim(args)
-    out = trim_dict(r)
+    model, r = solve_trim(args)
+    out = trim_dict(r, model)
     if args.json:
         print_json(out)
     else:

@@ -1,7 +1,8 @@
 """jaxhsv.structure: assumed-modes free-free beam (paper §2.1, §3.1; SPEC §5).
 
 Public API (docs/architecture.md): :class:`Beam`, :func:`modes` -> :class:`Modes`,
-:func:`literature_beam`, :func:`calibrated_beam`.
+:func:`literature_beam`, :func:`calibrated_beam`; :func:`eta_to_paper` (eta in the paper's
+normalisation, a documented hypothesis: docs/structure.md).
 """
 
 from ._basis import free_free_roots as free_free_roots
@@ -20,3 +21,10 @@ from ._beam import (
     total_mass as total_mass,
 )
 from ._modes import Modes as Modes, beam_matrices as beam_matrices, modes as modes
+from ._paper_units import (
+    PAPER_GENERALIZED_MASS as PAPER_GENERALIZED_MASS,
+    PAPER_MODE_SIGNS as PAPER_MODE_SIGNS,
+    eta_from_paper as eta_from_paper,
+    eta_to_paper as eta_to_paper,
+    generalized_mass as generalized_mass,
+)
