@@ -76,17 +76,6 @@ def first(f):
     return jax.tree_util.tree_map(lambda a: a[0], f)
 
 
-def test_trim_point_magnitudes(model, single):
-    """Paper Table 7 trim: lift of the order of the weight, thrust of the order of the drag, a
-    moment an elevator can trim (sanity, not validation: the vehicle is uncalibrated)."""
-    f = single(model, jnp.asarray(pack()))
-    W = 300 * units.G0
-    assert int(f.regime) == 0
-    assert 0.5 * W < float(f.L) < 2 * W
-    assert 0.2 < float(f.T) / float(f.D) < 5
-    assert abs(float(f.M)) < 0.1 * float(f.L) * 17  # |M| < 10 % of L times c_ref
-
-
 def test_reduces_to_rigid_steady_inviscid(model, rigid_model, batched):
     """eta = eta_dot = 0 and viscosity off: the full model IS the rigid steady inviscid one.
     The unsteady parts vanish exactly at eta_dot = 0 and the viscous switch removes exactly the
@@ -204,17 +193,28 @@ def test_generalised_forces_are_virtual_work(rigid_model, batched, veh):
                                atol=2e-6 * np.max(np.abs(N_ref)))
 
 
-def test_thrust_falls_as_dtau1_grows(model, batched):
-    """Paper Figure 6 trend. Our thrust peaks near dtau1 ~ +0.5 deg and falls beyond it (it
-    rises for negative dtau1: more forebody compression captures more air); asserted over
-    1..3 deg, the region where the trend holds (docs/model.md)."""
+def test_thrust_is_the_engine_at_the_deflected_ramp(model, batched):
+    """Paper Figure 6 is thrust vs dtau1. Test the composition, not a chosen window of the
+    trend: the model's thrust equals the scramjet evaluated on its own at the deflected forebody
+    (turning tau_1L + alpha + dtau1, ramp tau_1L + dtau1) for dtau1 over -3..3 deg. The trend
+    itself is reported by the report's Figure 6 (figure6_summary), not asserted here."""
+    from jaxhsv.atmosphere import us76
+    from jaxhsv.propulsion import scramjet_engine
+
+    veh = model.vehicle
     Phi1 = np.asarray(model.modes.Phi1)
-    dts = np.linspace(1.0, 3.0, 6) * D
+    dts = np.linspace(-3.0, 3.0, 7) * D
     xs = np.stack([pack(eta=dt * Phi1 / (Phi1 @ Phi1)) for dt in dts])
     f = batched(model, jnp.asarray(xs))
-    np.testing.assert_allclose(np.asarray(f.extras["dtau1"]), dts, rtol=1e-10)
-    T = np.asarray(f.T)
-    assert np.all(np.diff(T) < 0), T
+    np.testing.assert_allclose(np.asarray(f.extras["dtau1"]), dts, rtol=1e-10, atol=1e-15)
+    for x, dt, T in zip(xs, dts, np.asarray(f.T)):
+        atm = us76(float(x[1]))
+        M = float(x[0]) / float(atm.a)
+        e = scramjet_engine(M, atm.p, atm.T, veh.tau_1L + x[2] + dt, x[11], L_f=veh.L_f,
+                            tau_1L=veh.tau_1L + dt, h_i=veh.h_i, A_d=veh.A_d, A_n=veh.A_n,
+                            eta_c=veh.eta_c, f_st=veh.f_st, H_f=veh.H_f)
+        np.testing.assert_allclose(T, float(e.thrust), rtol=1e-12)
+    assert np.ptp(np.asarray(f.T)) > 1.0  # the deflection really changes the thrust
 
 
 def test_viscous_large_flexible_small(model, rigid_model, batched, veh):

@@ -66,3 +66,41 @@ def test_trim_derivative_vs_resolved_trims(vehicle, model, tr):
     fd = (np.asarray(unknowns(x0 + h)) - np.asarray(unknowns(x0 - h))) / (2 * h)
     np.testing.assert_allclose(J, fd, rtol=1e-5)
     assert np.all(np.abs(J) > 0)  # the CG really moves the trim (a zero would pass trivially)
+
+
+def test_force_balance_at_trim(model, tr):
+    """Level flight from the forces themselves (not the solver's residual): thrust along the
+    flight path equals the drag, lift plus the thrust's normal part carries the weight, and the
+    moment about the CG vanishes (SPEC section 8 at gamma = Q = 0)."""
+    f = model.forces(tr.V, tr.h, tr.alpha, 0.0, tr.eta, jnp.zeros(3), tr.delta_e, tr.phi)
+    a = float(tr.alpha)
+    W = float(model.mass) * units.G0
+    T, D, L, M = (float(v) for v in (f.T, f.D, f.L, f.M))
+    assert T * np.cos(a) - D == pytest.approx(0.0, abs=1e-9 * W)
+    assert L + T * np.sin(a) == pytest.approx(W, rel=1e-12)
+    assert M == pytest.approx(0.0, abs=1e-9 * W * 17.0)
+    np.testing.assert_allclose(np.asarray(f.N), np.asarray(model.omega) ** 2 * np.asarray(tr.eta),
+                               rtol=1e-9)
+
+
+def test_readme_table_values(model, tr):
+    """The numbers the README and the report quote for the default vehicle at Table 7, to
+    tolerances that catch a sign flip or a 5 % change (they are this code's own results, pinned
+    as a regression check; the physics is checked elsewhere)."""
+    from jaxhsv.analysis import classify_modes, poles, transmission_zeros
+
+    assert np.degrees(float(tr.alpha)) == pytest.approx(0.5758, rel=1e-3)  # calibrated to Table 7
+    assert np.degrees(float(tr.delta_e)) == pytest.approx(7.9971, rel=1e-3)
+    assert float(tr.phi) == pytest.approx(0.51914, rel=1e-3)
+    ss = linearize(model, tr)
+    modes = {m.name: m for m in classify_modes(ss)}
+    sp = np.sort(np.real(np.asarray(modes["short_period"].eigenvalues)))
+    np.testing.assert_allclose(sp, [-1.925, 1.848], rtol=1e-2)  # unstable short period
+    z = transmission_zeros(ss, "delta_e", "V")
+    rhp = z[np.real(z) > 0.5]
+    assert len(rhp) == 1 and float(np.real(rhp[0])) == pytest.approx(2.84, rel=1e-2)
+    for i, w in zip((1, 2, 3), (20.15, 47.79, 94.64)):
+        m = modes[f"flex{i}"]
+        assert m.frequency == pytest.approx(w, rel=1e-2)
+        assert 0.015 < m.damping < 0.03
+    assert np.all(np.real(poles(ss))[np.abs(np.imag(poles(ss))) > 10] < 0)  # flex pairs stable
