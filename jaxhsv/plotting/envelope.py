@@ -72,12 +72,12 @@ def plot_envelope_maps(env, path, *, title=None):
             pc = ax.scatter(M.ravel(), H.ravel(), c=v.ravel(), s=80, **kw)
         fig.colorbar(pc, ax=ax)
         if (~ok).any():
-            ax.scatter(M[~ok], H[~ok], marker="x", color="k", s=40, label="no trim")
-            ax.legend(loc="upper left", fontsize=8)
+            ax.scatter(M[~ok], H[~ok], marker="x", color="k", s=40)
         ax.set_xlabel("Mach [-]")
         ax.set_ylabel("altitude [kft]")
         ax.set_title(label, fontsize=10)
-    head = f"{env.n_converged} of {ok.size} points trimmed"
+    head = f"{env.n_converged} of {ok.size} points trimmed" + (
+        " (x: not trimmed, reasons below)" if (~ok).any() else "")
     fig.suptitle(f"{title}: {head}" if title else head)
     if reasons:
         fig.text(0.01, -0.01, "Not trimmed:\n" + "\n".join(reasons), fontsize=8, va="top",
