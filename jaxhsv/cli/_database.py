@@ -102,9 +102,14 @@ def run(args):
         if args.method:
             design = design.replace(method=args.method)
     else:
+        from .._validate import check_range
+
         alt = args.altitude[0] if len(args.altitude) == 1 else tuple(args.altitude[:2])
         if len(args.altitude) > 2:
             raise ValueError("--altitude takes one value (fixed) or two (LO HI)")
+        check_range("--altitude", args.altitude, -16404.0, 282152.0, unit="ft")
+        if args.speed == "Ma":
+            check_range("--mach", args.mach, 1.0, None, lo_open=True)
         design = table1(
             speed=args.speed, mach=tuple(args.mach), altitude=alt, method=args.method or "halton"
         )

@@ -33,10 +33,14 @@ def add_parser(subparsers):
 
 def run(args):
 
+    from .._validate import check_finite, check_range
     from ..dynamics import describe_sim, doublet_input, simulate, step_input
 
-    if args.duration <= 0:
-        raise ValueError(f"--duration={args.duration} must be > 0 s")
+    check_range("--duration", args.duration, 0.0, None, lo_open=True, unit="s")
+    check_range("--dt", args.dt, 0.0, args.duration, lo_open=True, unit="s")
+    for flag, v in (("--amplitude", args.amplitude), ("--t-on", args.t_on),
+                    ("--width", args.width)):
+        check_finite(flag, v)
     model, r = solve_trim(args)
     if not bool(r.converged):
         raise ValueError("cannot simulate from trim: " + r.message())
