@@ -145,8 +145,21 @@ def child(name, repeat=5):
         "run_s": best,
         "n": npts,
         "flops_per_call": flops,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "peak_rss_mb": _peak_rss_mb(resource),
     }
+
+
+def _peak_rss_mb(resource):
+    """This process's peak RSS. VmHWM belongs to the process image since exec; ru_maxrss
+    would include the parent's size at fork (Linux keeps it across exec)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _arrays_jit(f, args):
@@ -175,9 +188,16 @@ def _readme_example(root):
 
 
 def _timed(cmd, env, cwd):
-    """Wall seconds and peak RSS [MB] of one child process (a fresh wait4 per child)."""
+    """Wall seconds and peak RSS [MB] of one command. The RSS comes from GNU time where it
+    exists: a child forked from this (large) process would report this process's size too
+    (Linux keeps ru_maxrss across exec), a child of the small ``time`` process does not."""
+    import tempfile
+
+    gnu_time = "/usr/bin/time"
+    rss_file = tempfile.mktemp(prefix="jaxhsv_rss_")
+    full = ([gnu_time, "-f", "%M", "-o", rss_file] + cmd) if os.path.exists(gnu_time) else cmd
     t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=subprocess.DEVNULL,
+    p = subprocess.Popen(full, env=env, cwd=cwd, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, text=True)
     _, status, usage = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t0
@@ -185,7 +205,13 @@ def _timed(cmd, env, cwd):
     p.stderr.close()
     if os.waitstatus_to_exitcode(status) != 0:
         raise RuntimeError(f"{cmd[:3]} failed: {err.strip().splitlines()[-1:]}")
-    return wall, usage.ru_maxrss / 1024.0
+    try:
+        with open(rss_file) as f:
+            rss = float(f.read().split()[-1]) / 1024.0
+        os.remove(rss_file)
+    except (OSError, ValueError, IndexError):
+        rss = usage.ru_maxrss / 1024.0
+    return wall, rss
 
 
 def run_end_to_end():

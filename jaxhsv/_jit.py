@@ -4,8 +4,8 @@
 the plain Python function when any argument is being traced. Inside a larger program (the trim's
 Jacobian, a rollout, a vmapped database chunk) the helpers are then inlined instead of being
 nested ``pjit`` calls: same operations, same numbers, but no nested jaxprs for every
-transformation to walk (nested jits made the trace of the physics model's Jacobian about twice
-as long; issue 10).
+transformation to walk (issue 10; measured: XLA compile time is the same either way, tracing a
+little shorter).
 """
 
 import functools

@@ -203,26 +203,3 @@ def test_float32_and_vmap_loop():
         one = gas.turn(float(M[i]), float(d[i]))
         for f in FIELDS:
             np.testing.assert_allclose(getattr(vm, f)[i], getattr(one, f), rtol=1e-14)
-
-
-def test_turn_pair_equals_turn_on_both_faces():
-    """turn_pair (one shock + one expansion for a plate's two faces, used by the physics model)
-    gives exactly turn(M, d) and turn(M, -d): values, flags, NaNs, and derivatives, also at
-    d = 0 and past detachment."""
-    from jaxhsv.gas._turn import turn_pair
-
-    M = jnp.asarray([8.0, 8.0, 8.0, 3.0, 2.0, 6.0, 6.0])
-    d = jnp.asarray([0.1, -0.2, 0.0, 0.5, 0.6, -0.05, 1e-7])  # 0.5 rad at M3, 0.6 at M2: detached
-    lo, up = turn_pair(M, d)
-    ref_lo, ref_up = gas.turn(M, d), gas.turn(M, -d)
-    for a, b in ((lo, ref_lo), (up, ref_up)):
-        np.testing.assert_array_equal(np.asarray(a.regime), np.asarray(b.regime))
-        for f in ("M2", "p_ratio", "T_ratio", "rho_ratio", "p0_ratio", "beta"):
-            np.testing.assert_allclose(np.asarray(getattr(a, f)), np.asarray(getattr(b, f)),
-                                       rtol=1e-13, atol=1e-15, equal_nan=True)
-    assert np.any(np.asarray(lo.regime) != 0)  # the detached cases really are flagged
-    for face in (0, 1):
-        g = jax.vmap(jax.grad(lambda m, x: turn_pair(m, x)[face].p_ratio, argnums=1))(M[:3], d[:3])
-        s = 1.0 if face == 0 else -1.0
-        g_ref = jax.vmap(jax.grad(lambda m, x: gas.turn(m, s * x).p_ratio, argnums=1))(M[:3], d[:3])
-        np.testing.assert_allclose(np.asarray(g), np.asarray(g_ref), rtol=1e-8)

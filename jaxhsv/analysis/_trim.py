@@ -315,23 +315,43 @@ class _LoopState(eqx.Module):
     step_hit: jax.Array  # False if it stopped on max_steps
 
 
+def _spd_solve(M, b):
+    """Solve M x = b for a small symmetric positive (semi)definite M by an unrolled Cholesky
+    factorisation (n <= ~10; plain array ops, so under ``vmap`` it vectorises across the batch
+    instead of calling LAPACK once per matrix, which dominated a 1,000-point envelope of
+    Parker's model). A non-positive pivot gives NaN (the caller treats it as a failed step)."""
+    n = M.shape[-1]
+    L = [[None] * n for _ in range(n)]
+    for j in range(n):
+        s = M[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), jnp.zeros((), M.dtype))
+        d = jnp.sqrt(jnp.where(s > 0, s, jnp.nan))
+        L[j][j] = d
+        for i in range(j + 1, n):
+            t = M[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), jnp.zeros((), M.dtype))
+            L[i][j] = t / d
+    y = []
+    for i in range(n):
+        y.append((b[i] - sum((L[i][k] * y[k] for k in range(i)), jnp.zeros((), M.dtype)))
+                 / L[i][i])
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), jnp.zeros((), M.dtype))
+                ) / L[i][i]
+    return jnp.stack(x)
+
+
 def _lm_step(ev, z, lam, lo, hi, newton):
-    """Levenberg-Marquardt step (Marquardt's diagonal scaling) by QR of the augmented system
-    [J; sqrt(lam) D] dz = [-r; 0]: exactly Newton's step for lam = 0 and a square J, without
-    squaring J's condition number as the normal equations would."""
+    """Levenberg-Marquardt step with Marquardt's diagonal scaling,
+    (J^T J + lam diag(J^T J)) dz = -J^T r: Newton's step as lam -> 0 (J square and regular;
+    the trim Jacobians here are well conditioned, cond ~ 60 at Table 7, so the normal equations
+    lose nothing that matters), a short gradient step for large lam."""
     J = ev.Jp * _dphys_dz(z, lo, hi)[None, :]
-    n = J.shape[1]
-    d = jnp.sum(J * J, axis=0)
-    tiny = jnp.finfo(J.dtype).eps
-    d = d + tiny * (1.0 + jnp.max(d))
+    JtJ = J.T @ J
+    d = jnp.diagonal(JtJ)
+    eps = jnp.finfo(J.dtype).eps
     lam_eff = jnp.zeros_like(lam) if newton else lam
-    Aug = jnp.concatenate([J, jnp.diag(jnp.sqrt(lam_eff * d))], axis=0)
-    rhs = jnp.concatenate([-ev.r, jnp.zeros((n,), J.dtype)])
-    q, R = jnp.linalg.qr(Aug)
-    diagR = jnp.diagonal(R)
-    Rs = R + jnp.diag(jnp.where(jnp.abs(diagR) > tiny * jnp.max(jnp.abs(diagR)), 0.0,
-                                tiny * (1.0 + jnp.max(jnp.abs(diagR)))))
-    dz = jax.scipy.linalg.solve_triangular(Rs, q.T @ rhs, lower=False)
+    M = JtJ + jnp.diag(lam_eff * d + eps * (1.0 + jnp.max(d)))
+    dz = _spd_solve(M, -(J.T @ ev.r))
     return jnp.where(jnp.all(jnp.isfinite(dz)), dz, 0.0)
 
 
@@ -633,11 +653,13 @@ def trim_envelope(
 ) -> TrimResult:
     """Trim over a Mach (or velocity) x altitude grid in one compiled call.
 
-    Design (ours): the grid is a ``lax.scan`` over the Mach rows, each row a ``vmap`` over the
-    altitudes, each point warm-started from the converged trim of the same altitude in the
-    previous row (continuation in Mach), the first row from the default guess. With ``retry``,
-    points that failed are re-solved from the default guess (the same compiled program with
-    warm starts off) and the better outcome kept.
+    Design (ours): (1) every point at once from the default guess, one flat ``vmap`` -- the
+    cheapest pass where the points trim; (2) only if some failed: a ``lax.scan`` over the Mach
+    rows, each row a ``vmap`` over the altitudes, each point warm-started from the converged
+    trim of the same altitude in the previous row (continuation in Mach), the first row from the
+    default guess, replacing pass 1 where it converges; (3) with ``retry``, points still failing
+    are re-solved from the default guess (pass 2's compiled program with warm starts off) and
+    the better outcome kept.
 
     Args:
         model: any ``AbstractModel``.
@@ -663,7 +685,7 @@ def trim_envelope(
     if machs is not None:
         ms = np.atleast_1d(np.asarray(machs, dtype=float))
         check_range("machs", ms, 1.0, None, lo_open=True)
-        a = np.asarray(jax.vmap(model.speed_of_sound)(jnp.asarray(alts)))
+        a = np.asarray(_speed_of_sound_grid(model, jnp.asarray(alts)))
         V_grid = ms[:, None] * a[None, :]
     else:
         vs = np.atleast_1d(np.asarray(velocities, dtype=float))
@@ -676,13 +698,36 @@ def trim_envelope(
     tol = default_tol(dt) if tol is None else float(tol)
     slv = _make_solver(solver)
     V_j, h_j = jnp.asarray(V_grid, dt), jnp.asarray(h_grid, dt)
-    res = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv, int(max_steps), tol)
-    if retry and bool(np.any(np.asarray(res.result) != 0)):
-        # Same compiled function, every point from the default guess.
-        again = _envelope_core(model, V_j, h_j, jnp.asarray(False), lo, hi, slv,
+    merge = lambda res, new, take: jax.tree_util.tree_map(
+        lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a), res, new)
+    # Pass 1: every point at once from the default guess (one flat vmap; a vmapped while loop
+    # runs as long as its slowest member, so this is the cheapest pass where points trim).
+    res = _flat_core(model, V_j, h_j, lo, hi, slv, int(max_steps), tol)
+    failed = np.asarray(res.result) != 0
+    if failed.any():
+        # Pass 2, only if needed: continuation in Mach (warm starts from the previous row).
+        again = _envelope_core(model, V_j, h_j, jnp.asarray(True), lo, hi, slv,
                                int(max_steps), tol)
-        take = (np.asarray(res.result) != 0) & (np.asarray(again.result) == 0)
-        res = jax.tree_util.tree_map(
-            lambda a, b: jnp.where(take.reshape(take.shape + (1,) * (a.ndim - 2)), b, a),
-            res, again)
+        res = merge(res, again, failed & (np.asarray(again.result) == 0))
+        if retry and bool(np.any(np.asarray(res.result) != 0)):
+            # Pass 3: the same compiled program, every point from the default guess.
+            again = _envelope_core(model, V_j, h_j, jnp.asarray(False), lo, hi, slv,
+                                   int(max_steps), tol)
+            res = merge(res, again, (np.asarray(res.result) != 0)
+                        & (np.asarray(again.result) == 0))
     return res
+
+
+@eqx.filter_jit
+def _flat_core(model, V_grid, h_grid, lo, hi, solver, max_steps, tol):
+    """Every grid point at once (one flat vmap), results in the grid's shape (reshaped inside
+    the program: an eager reshape of every field costs more than the solve for cheap models)."""
+    nan = jnp.full((3 + model.n_modes,), jnp.nan, V_grid.dtype)
+    res = jax.vmap(lambda V_, h_: _trim_core(model, V_, h_, nan, lo, hi, solver, max_steps,
+                                             tol))(V_grid.reshape(-1), h_grid.reshape(-1))
+    return jax.tree_util.tree_map(lambda a: a.reshape(V_grid.shape + a.shape[1:]), res)
+
+
+@eqx.filter_jit
+def _speed_of_sound_grid(model, h):
+    return jax.vmap(model.speed_of_sound)(h)

@@ -82,12 +82,6 @@ def _turn(M1, delta, gamma):
     th_exp = double_where(finite & ~comp, -delta, 0.0)
     sh = _oblique_unchecked(Ms, th_shock, gamma)
     ex = _expansion_unchecked(Ms, th_exp, gamma)
-    return _assemble(comp, sh, ex, Ms, finite, supersonic)
-
-
-def _assemble(comp, sh, ex, Ms, finite, supersonic) -> TurnResult:
-    """The TurnResult that takes the shock ``sh`` where ``comp`` and the expansion ``ex``
-    elsewhere, with the regime flags and NaN masking of `turn`."""
     mu = jnp.arcsin(1.0 / Ms)
 
     def pick(a, b):
@@ -115,26 +109,3 @@ def _assemble(comp, sh, ex, Ms, finite, supersonic) -> TurnResult:
         beta=nan(beta),
         regime=regime,
     )
-
-
-def turn_pair(M1, delta, gamma=1.4):
-    """``(turn(M1, delta), turn(M1, -delta))`` for the two faces of a thin plate, at the cost
-    of one shock and one expansion instead of two of each (internal; no argument checks).
-
-    The face turned into the flow gets the oblique shock at |delta|, the other face the
-    Prandtl-Meyer expansion through |delta|; at delta = 0 both are the freestream. Values,
-    flags and NaN masking are those of :func:`turn` for each face. At delta = 0 exactly, the
-    first face takes the shock branch (turn takes the expansion): the value is the same and so
-    is the derivative (turn's two one-sided slopes are equal), which one shared |delta| needs.
-    """
-    M1, delta, gamma = as_float(M1, delta, gamma)
-    M1, delta = jnp.broadcast_arrays(M1, delta)
-    finite = jnp.isfinite(M1) & jnp.isfinite(delta) & jnp.isfinite(gamma)
-    supersonic = M1 > 1
-    Ms = double_where(finite & supersonic, M1, 2.0)
-    first_comp = delta >= 0
-    a = double_where(finite, jnp.where(first_comp, delta, -delta), 0.0)  # d|delta|/d delta = 1 at 0
-    sh = _oblique_unchecked(Ms, a, gamma)
-    ex = _expansion_unchecked(Ms, a, gamma)
-    return (_assemble(first_comp, sh, ex, Ms, finite, supersonic),
-            _assemble(~first_comp, sh, ex, Ms, finite, supersonic))

@@ -36,7 +36,6 @@ from ..aero import (
     skin_friction,
     surface_velocity,
 )
-from ..gas._turn import turn_pair
 from ..vehicle import Vehicle
 from ._surfaces import Aftbody, Elevator, FlatPanels, Surfaces, _weights, build_surfaces, resolve
 from .base import AbstractModel, Forces
@@ -227,11 +226,8 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     # upper, forebody, nacelle underside, elevator lower (windward) and upper (leeward) face
     d_fb = veh.tau_1L + x.alpha + dtau1
     d_el = x.alpha + x.delta_e + dtau2
-    flat_turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb,
-                                            x.alpha + sf.eps_n]), gamma=gam)
-    el_lo, el_up = turn_pair(M_inf, d_el, gamma=gam)  # the plate's two faces share one of each
-    turns = jax.tree_util.tree_map(lambda a, b, c: jnp.concatenate([a, b[None], c[None]]),
-                                   flat_turns, el_lo, el_up)
+    turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb, x.alpha + sf.eps_n,
+                                       d_el, -d_el]), gamma=gam)
     st = _surface_states(turns, p_inf, T_inf, gam)
     regime = regime | jnp.bitwise_or.reduce(st.regime)
 

@@ -129,16 +129,17 @@ def step_structure(ctx):
     ]
     rows += [
         {
-            "quantity": "Δτ1 [deg] at the Table 7 η (§3.1)",
+            "quantity": "mixed, not comparable: the paper's Table 7 η × our mode slopes → Δτ1 [deg]",
             "paper": PAPER_DELTA_TAU_DEG[0],
             "jaxhsv": math.degrees(dt1),
-            "note": "predicted from the calibrated modes (see docs/structure.md)",
+            "note": "the paper's η are in its own normalisation (SPEC §5); the physical "
+            "deflections at our own trim are in the summary and the trim section",
         },
         {
-            "quantity": "Δτ2 [deg] at the Table 7 η (§3.1)",
+            "quantity": "mixed, not comparable: the paper's Table 7 η × our mode slopes → Δτ2 [deg]",
             "paper": PAPER_DELTA_TAU_DEG[1],
             "jaxhsv": math.degrees(dt2),
-            "note": "predicted from the calibrated modes",
+            "note": "as above",
         },
     ]
     path = plot_mode_shapes(md, ctx.fig("figure3_modes.png"))
@@ -818,16 +819,24 @@ def _summary_rows(sections, vehicle_name="calibrated", tol=0.05):
             CALIBRATED if calib_vehicle and ok else (AGREES if ok else DIFFERS),
             "structure",
         )
-        dt = st["data"]["delta_tau_deg"]
+    tr = sections.get("trim", {})
+    if st.get("status") == "ok" and tr.get("status") == "ok" and tr["data"]["fpm"]["converged"]:
+        # physical deflections Phi . eta at our own trim: independent of each mode's sign and
+        # scale, so they compare directly with the paper's (SPEC section 5)
+        eta_own = np.asarray(tr["data"]["fpm"]["eta"])
+        dt = [math.degrees(float(np.dot(st["data"][k], eta_own))) for k in ("Phi1", "Phi2")]
         ok = all(_rel(o, p) < tol for o, p in zip(dt, PAPER_DELTA_TAU_DEG))
         add(
-            "Δτ1, Δτ2 [deg] at the Table 7 η (§3.1)",
+            "Δτ1, Δτ2 [deg] at each model's own trim (§3.1)",
             ", ".join(f"{v:+.5g}" for v in PAPER_DELTA_TAU_DEG),
-            ", ".join(f"{v:+.3g}" for v in dt),
+            ", ".join(f"{v:+.3g}" for v in dt)
+            + " (" + ", ".join(
+                ("same sign, " if np.sign(o) == np.sign(p) else "opposite sign, ")
+                + f"|paper/ours| = {abs(p / o):.3g}" for o, p in zip(dt, PAPER_DELTA_TAU_DEG))
+            + ")",
             AGREES if ok else DIFFERS,
             "structure",
         )
-    tr = sections.get("trim", {})
     if tr.get("status") == "ok":
         fpm = tr["data"]["fpm"]
         vals = (fpm["alpha_deg"], fpm["delta_e_deg"], fpm["phi"])
@@ -845,10 +854,13 @@ def _summary_rows(sections, vehicle_name="calibrated", tol=0.05):
             CALIBRATED if ok and calib else (AGREES if ok else DIFFERS),
             "trim",
         )
-        eta = fpm["eta"]
+        from ..structure import eta_to_paper
+
+        eta = np.asarray(eta_to_paper(np.asarray(fpm["eta"]))).tolist()
         ok = fpm["converged"] and all(_rel(o, p) < tol for o, p in zip(eta, TABLE7["eta"]))
         add(
-            f"Table 7 trim η1, η2, η3 [{ETA_UNIT}]",
+            "Table 7 trim η1, η2, η3 in the paper's normalisation (converted: hypothesis, "
+            "docs/structure.md)",
             ", ".join(f"{v:+.5g}" for v in TABLE7["eta"]),
             ", ".join(f"{v:+.3g}" for v in eta),
             AGREES if ok else DIFFERS,
