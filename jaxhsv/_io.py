@@ -1,6 +1,7 @@
 """Atomic file writing shared by every module that writes files (SPEC section 12: nothing
 half-written stays on disk)."""
 
+import contextlib
 import os
 import tempfile
 
@@ -30,3 +31,25 @@ def atomic_write_text(path, text: str):
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix=""):
+    """Yield a temporary path beside ``path``; on normal exit it is fsynced, given normal
+    permissions and renamed onto ``path``; on any error it is removed (nothing half-written
+    stays). The caller writes the file at the yielded path (any writer: zip, savemat, savefig).
+    """
+    path = os.fspath(path)
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=suffix)
+    os.close(fd)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        make_readable(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -22,13 +22,12 @@ import dataclasses
 import io as _io
 import json
 import os
-import tempfile
 import zipfile
 
 import jax
 import numpy as np
 
-from .._io import make_readable
+from .._io import atomic_path
 from .._validate import check_range
 from ..dynamics._eom import INPUTS, state_names
 from ..models.base import AbstractModel
@@ -342,19 +341,10 @@ def _unit(name):
 def envelope_provenance(model, machs, altitudes, options=None, extra=None) -> dict:
     """Provenance block of an envelope file (SPEC section 12): versions, the model's
     parameters and options, the grid and the trim options."""
-    import jaxhsv
-
     from ..data import io as dio
 
-    veh = getattr(model, "vehicle", None)
     prov = {
-        "package": "jaxhsv",
-        "package_version": jaxhsv.__version__,
-        "jax_version": jax.__version__,
-        "numpy_version": np.__version__,
-        "model_class": f"{type(model).__module__}.{type(model).__qualname__}",
-        "model": dio.describe_model(model),
-        "vehicle_class": None if veh is None else type(veh).__qualname__,
+        **dio.model_provenance(model),
         "machs": [float(m) for m in np.atleast_1d(machs)],
         "altitudes_ft": [float(h) for h in np.atleast_1d(altitudes)],
         "options": options or {},
@@ -392,26 +382,15 @@ def save_envelope(path, env: LinearEnvelope, provenance: dict | None = None,
         "created": created if created is not None else dio.utc_now(),
     }
     path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".npz")
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
-            for k, a in arrays.items():
-                with zf.open(k + ".npy", "w", force_zip64=True) as f:
-                    np.lib.format.write_array(f, a, allow_pickle=False)
-            raw = json.dumps(header, indent=1, sort_keys=True).encode()
-            buf = _io.BytesIO()
-            np.lib.format.write_array(buf, np.frombuffer(raw, np.uint8), allow_pickle=False)
-            zf.writestr(HEADER_KEY + ".npy", buf.getvalue())
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        make_readable(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_path(path, ".npz") as tmp, zipfile.ZipFile(
+            tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for k, a in arrays.items():
+            with zf.open(k + ".npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, a, allow_pickle=False)
+        raw = json.dumps(header, indent=1, sort_keys=True).encode()
+        buf = _io.BytesIO()
+        np.lib.format.write_array(buf, np.frombuffer(raw, np.uint8), allow_pickle=False)
+        zf.writestr(HEADER_KEY + ".npy", buf.getvalue())
     return path
 
 
@@ -516,20 +495,8 @@ def save_envelope_mat(path, env: LinearEnvelope, provenance: dict | None = None)
                                    "provenance": provenance or {}}, sort_keys=True),
     }
     path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".mat")
-    os.close(fd)
-    try:
-        with open(tmp, "wb") as f:
-            scipy.io.savemat(f, data, do_compression=True, oned_as="row")
-            f.flush()
-            os.fsync(f.fileno())
-        make_readable(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_path(path, ".mat") as tmp, open(tmp, "wb") as f:
+        scipy.io.savemat(f, data, do_compression=True, oned_as="row")
     return path
 
 

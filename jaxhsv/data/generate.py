@@ -328,19 +328,8 @@ def _n_invalid(arrs: dict) -> int:
 
 def provenance(model, design: Design, n: int, dtype, S, c, zT, extra=None) -> dict:
     """The provenance block of a database header (SPEC section 12)."""
-    import jax
-
-    import jaxhsv
-
-    veh = getattr(model, "vehicle", None)
     prov = {
-        "package": "jaxhsv",
-        "package_version": jaxhsv.__version__,
-        "jax_version": jax.__version__,
-        "numpy_version": np.__version__,
-        "model_class": f"{type(model).__module__}.{type(model).__qualname__}",
-        "model": dio.describe_model(model),
-        "vehicle_class": None if veh is None else type(veh).__qualname__,
+        **dio.model_provenance(model),
         "design": design.to_dict(),
         "seed": int(design.seed),
         "n_samples": int(n),

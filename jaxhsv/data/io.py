@@ -323,6 +323,25 @@ def load_database(path, *, verify: bool = True, fields=None) -> Database:
     return Database(arrays=arrays, header=header)
 
 
+def model_provenance(model) -> dict:
+    """The part of every file's provenance that names the code and the model (SPEC section 12):
+    package, jax and numpy versions, the model's class and parameters (`describe_model`)."""
+    import jax
+
+    import jaxhsv
+
+    veh = getattr(model, "vehicle", None)
+    return {
+        "package": "jaxhsv",
+        "package_version": jaxhsv.__version__,
+        "jax_version": jax.__version__,
+        "numpy_version": np.__version__,
+        "model_class": f"{type(model).__module__}.{type(model).__qualname__}",
+        "model": describe_model(model),
+        "vehicle_class": None if veh is None else type(veh).__qualname__,
+    }
+
+
 def describe_model(model, max_array: int = 4096) -> dict:
     """Flatten a model (an equinox Module tree) into ``{dotted.path: value}`` for provenance.
 

@@ -2,24 +2,15 @@
 
 import os
 import pathlib
-import tempfile
 
-from .._io import make_readable
+from .._io import atomic_path
 
 
 def save_atomic(fig, path, dpi=130):
     """Save ``fig`` to ``path`` via a temporary file in the same folder, then rename."""
     path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix or ".png")
-    os.close(fd)
-    try:
+    with atomic_path(path, path.suffix or ".png") as tmp:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-        make_readable(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 
