@@ -20,11 +20,11 @@ demo: $(STAMP)
 	$(BIN)/jaxhsv reproduce --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
-	@$(BIN)/python -m pytest -n 2 -q -m slow; rc=$$?; if [ $$rc -eq 5 ]; then echo "no slow tests collected"; rc=0; fi; exit $$rc
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
+	@$(BIN)/python -m pytest -n 2 --dist loadgroup -q -m slow; rc=$$?; if [ $$rc -eq 5 ]; then echo "no slow tests collected"; rc=0; fi; exit $$rc
 
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check jaxhsv tests benchmarks scripts examples

@@ -55,6 +55,9 @@ def rel_err(new, old):
     return float(np.max(d))
 
 
+pytestmark = pytest.mark.xdist_group("fpm_golden")  # module fixtures built once (--dist loadgroup)
+
+
 @pytest.fixture(scope="module")
 def model():
     return PhysicsModel(calibrated_vehicle())

@@ -19,6 +19,9 @@ from jaxhsv.models.fpm import PhysicsModel
 from jaxhsv.vehicle import calibrated_vehicle
 
 
+pytestmark = pytest.mark.xdist_group("fpm_trim")  # module fixtures built once (--dist loadgroup)
+
+
 @pytest.fixture(scope="module")
 def vehicle():
     return calibrated_vehicle()

@@ -20,6 +20,11 @@ from jaxhsv.report._markdown import AGREES, CALIBRATED, DIFFERS, html_problems
 SECTIONS = ["vehicle", "structure", "aero", "fit", "trim", "stability", "parker", "misprints"]
 
 
+# One report build per run: with pytest-xdist (--dist loadgroup) the whole module runs on one
+# worker, so the module fixture is not rebuilt on the other (it took ~35 s more).
+pytestmark = pytest.mark.xdist_group("reproduce")
+
+
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     given = os.environ.get("JAXHSV_TEST_REPORT_DIR")
