@@ -165,3 +165,24 @@ def test_maps_figure(env, tmp_path):
 def test_bad_input(mach, alt, match):
     with pytest.raises(ValueError, match=match):
         linearize_envelope(ParkerCOM(), mach, alt)
+
+
+def test_float32_envelope_matches_float64():
+    """dtype=float32 solves and linearises in float32 (the GPU path) and agrees with float64
+    to single precision (measured on the FPM too: alpha 2.5e-5, delta_e 9e-7, phi 6e-6,
+    short-period pole 4e-7 relative; docs/data.md)."""
+    from jaxhsv.analysis import linearize_envelope
+    from jaxhsv.models.parker import ParkerCOM
+
+    m = ParkerCOM()
+    machs, alts = np.array([7.5, 8.0]), np.array([80000.0, 85000.0])
+    e64 = linearize_envelope(m, machs, alts)
+    e32 = linearize_envelope(m, machs, alts, dtype="float32")
+    assert np.asarray(e32.trim.alpha).dtype == np.float32
+    assert np.all(e32.converged) and np.all(e64.converged)
+    for f in ("alpha", "delta_e", "phi"):
+        a, b = np.asarray(getattr(e32.trim, f), float), np.asarray(getattr(e64.trim, f))
+        np.testing.assert_allclose(a, b, rtol=1e-4)
+        assert np.max(np.abs(a - b) / np.abs(b)) > 0  # really computed in float32
+    with pytest.raises(ValueError, match="dtype"):
+        linearize_envelope(m, machs, alts, dtype="int32")

@@ -136,3 +136,11 @@ def test_fpm_envelope_table7_point_equals_jaxhsv_trim(capsys, tmp_path):
     assert 0 < p["zeros"]["delta_e->V"][0][0] < 10
     for k in ("flex1", "flex2", "flex3"):
         assert 0 < p["modes"][k]["damping"] < 0.2
+
+
+def test_envelope_float32_cli(tmp_path, capsys):
+    out = tmp_path / "env32.npz"
+    rc = main(["envelope", "--model", "parker-com", "--mach", "7.5", "8", "--altitude-ft",
+               "80000", "85000", "--grid", "2", "2", "--out", str(out), "--float32", "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and d["n_converged"] == 4 and out.exists()

@@ -254,6 +254,7 @@ def linearize_envelope(
     solver=None,
     tol: float | None = None,
     retry: bool = True,
+    dtype=None,
 ) -> LinearEnvelope:
     """Trim and linearise ``model`` over the grid ``mach`` x ``altitude``.
 
@@ -261,7 +262,9 @@ def linearize_envelope(
         model: any ``AbstractModel`` (physics-based or a COM).
         mach: Mach numbers, shape (n_m,), each > 1.
         altitude: geometric altitudes [ft], shape (n_h,), within -16,404 ... 282,152 ft.
-        bounds, max_steps, solver, tol, retry: as for ``trim_envelope``.
+        bounds, max_steps, solver, tol, retry, dtype: as for ``trim_envelope`` (``dtype``
+            float32 solves and linearises in float32; the poles and zeros are then computed
+            from the float32 A, B in float64).
 
     Returns:
         ``LinearEnvelope``: the batched trims, A, B, C, D, poles, modes and the zeros
@@ -278,7 +281,7 @@ def linearize_envelope(
     ms = _check_axis("mach", mach, 1.0, None, True)
     hs = _check_axis("altitude", altitude, -16404.0, 282152.0, False, unit="ft")
     res = trim_envelope(model, ms, hs, bounds=bounds, max_steps=max_steps, solver=solver,
-                        tol=tol, retry=retry)
+                        tol=tol, retry=retry, dtype=dtype)
     res = jax.tree_util.tree_map(np.asarray, res)
     return _analyse(model.n_modes, ms, hs, res)
 

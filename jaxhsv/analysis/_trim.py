@@ -650,6 +650,7 @@ def trim_envelope(
     solver=None,
     tol: float | None = None,
     retry: bool = True,
+    dtype=None,
 ) -> TrimResult:
     """Trim over a Mach (or velocity) x altitude grid in one compiled call.
 
@@ -668,6 +669,9 @@ def trim_envelope(
         velocities: airspeeds [ft/s], shape (n_m,), instead of ``machs``.
         bounds, max_steps, solver, tol: as for ``trim``.
         retry: re-solve failed points from the default guess.
+        dtype: float dtype of the solve (default: float64 if x64 is enabled, else float32);
+            ``jnp.float32`` under x64 runs the model and the solver in float32 (the path a
+            GPU user takes; the default tolerance is then sqrt(eps) of float32, 3.5e-4).
 
     Returns:
         ``TrimResult`` whose fields have leading shape (n_m, n_h); ``result`` per point.
@@ -694,7 +698,9 @@ def trim_envelope(
     h_grid = np.broadcast_to(alts[None, :], V_grid.shape)
     bounds = TrimBounds() if bounds is None else bounds
     lo, hi = bounds.arrays()
-    dt = jnp.result_type(float)
+    dt = jnp.result_type(float) if dtype is None else jnp.dtype(dtype)
+    if not jnp.issubdtype(dt, jnp.floating):
+        raise ValueError(f"dtype={dtype!r} must be a floating dtype (float32 or float64)")
     tol = default_tol(dt) if tol is None else float(tol)
     slv = _make_solver(solver)
     V_j, h_j = jnp.asarray(V_grid, dt), jnp.asarray(h_grid, dt)

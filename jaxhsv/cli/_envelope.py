@@ -34,6 +34,8 @@ def add_parser(subparsers):
     p.add_argument("--mat", metavar="FILE", help="also write a MATLAB .mat file (scipy.io)")
     p.add_argument("--plot", metavar="FILE",
                    help="also write the maps (alpha, delta_e, phi, short period, phugoid, zeros)")
+    p.add_argument("--float32", action="store_true",
+                   help="trim and linearise in float32 (the GPU path; accuracy in docs/data.md)")
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary (n_points, n_converged, failures, points, file)")
     p.set_defaults(func=run)
@@ -93,14 +95,14 @@ def run(args):
     model = get_model(args.model, vehicle=args.vehicle, coeffs=args.coeffs)
 
     t0 = time.perf_counter()
-    env = linearize_envelope(model, machs, alts)
+    env = linearize_envelope(model, machs, alts, dtype="float32" if args.float32 else None)
     wall = time.perf_counter() - t0
     prov = envelope_provenance(
         model, machs, alts,
         options={"model": args.model, "vehicle": args.vehicle if args.model == "fpm" else None,
                  "coeffs": os.path.abspath(args.coeffs) if args.coeffs else None,
                  "mach_range": list(args.mach), "altitude_ft_range": list(args.altitude_ft),
-                 "grid": list(args.grid)},
+                 "grid": list(args.grid), "dtype": "float32" if args.float32 else "float64"},
         extra={"wall_s": wall})
     written = []
     try:
