@@ -14,10 +14,9 @@ import pytest
 
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import given, settings, strategies as st  # noqa: E402
-
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
+from hypothesis import given, settings, strategies as st  # noqa: E402
 
 from jaxhsv import units  # noqa: E402
 from jaxhsv._results import INVALID  # noqa: E402
