@@ -1,5 +1,12 @@
 """Trim, linearisation, poles/zeros and modal analysis (SPEC section 10)."""
 
+from ._envelope import (
+    LinearEnvelope as LinearEnvelope,
+    linearize_envelope as linearize_envelope,
+    load_envelope as load_envelope,
+    save_envelope as save_envelope,
+    save_envelope_mat as save_envelope_mat,
+)
 from ._linear import (
     OUTPUTS as OUTPUTS,
     Mode as Mode,
@@ -19,11 +26,4 @@ from ._trim import (
     residual_names as residual_names,
     trim as trim,
     trim_envelope as trim_envelope,
-)
-from ._envelope import (
-    LinearEnvelope as LinearEnvelope,
-    linearize_envelope as linearize_envelope,
-    load_envelope as load_envelope,
-    save_envelope as save_envelope,
-    save_envelope_mat as save_envelope_mat,
 )
