@@ -3,7 +3,8 @@
 ``--xla_cpu_use_fusion_emitters=false`` makes XLA:CPU generate its fused kernels with the
 classic elemental emitter instead of the newer MLIR fusion emitters. On the physics model's
 programs this roughly halves the compile time (measured with jaxlib 0.10.2 on the 2-core CI
-machine: the forces' Jacobian 8.3 s -> 4.7 s, docs/performance.md) for about the same run time.
+machine, one A/B on the same code: the forces' Jacobian 8.3 s -> 4.7 s and the forces
+1.7 s -> 1.0 s; docs/performance.md) for a run time within about 10 %.
 
 The flag is appended to ``XLA_FLAGS`` when ``jaxhsv`` is imported, and only if all of these hold:
 
