@@ -74,3 +74,11 @@ def names(code) -> list[str]:
 def is_valid(code):
     """True where no invalidating flag is set (works on ints and integer arrays)."""
     return (code & int(INVALID)) == 0
+
+
+def flag(cond, code):
+    """int32 ``code`` where ``cond`` else 0, elementwise (inside jit: how every stage ORs its
+    regime bits into a point's code)."""
+    import jax.numpy as jnp
+
+    return jnp.where(cond, jnp.int32(int(code)), jnp.int32(0))

@@ -8,6 +8,7 @@ from ._inviscid import (
     panel_state as panel_state,
     plume_state as plume_state,
     rotate as rotate,
+    state_from_turn as state_from_turn,
 )
 from ._piston import piston_increment as piston_increment, surface_velocity as surface_velocity
 from ._quadrature import (

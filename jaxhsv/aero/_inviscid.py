@@ -47,7 +47,13 @@ def panel_state(M_inf, p_inf, T_inf, delta, gamma=units.GAMMA) -> SurfaceState:
     """
     from .. import gas
 
-    tr = gas.turn(M_inf, delta, gamma=gamma)
+    return state_from_turn(gas.turn(M_inf, delta, gamma=gamma), p_inf, T_inf, gamma)
+
+
+def state_from_turn(tr, p_inf, T_inf, gamma=units.GAMMA) -> SurfaceState:
+    """`SurfaceState` behind a turn already computed (``jaxhsv.gas.TurnResult``) of a freestream
+    at p_inf [psf], T_inf [degR]; what `panel_state` returns, for callers that reuse the turn
+    (the physics model shares the forebody's turn with the engine's bow shock)."""
     p = p_inf * tr.p_ratio
     T = T_inf * tr.T_ratio
     rho = p / (units.R_AIR * T)

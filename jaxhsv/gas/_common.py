@@ -3,6 +3,7 @@
 import jax
 import jax.numpy as jnp
 
+from .._results import flag as regime_flag
 from .._validate import check_range
 
 
@@ -28,7 +29,7 @@ def regime_or(*pairs):
     """int32 flags: bitwise or of ``flag`` wherever ``cond`` for each ``(cond, flag)``."""
     out = None
     for cond, flag in pairs:
-        term = jnp.where(cond, jnp.int32(int(flag)), jnp.int32(0))
+        term = regime_flag(cond, flag)
         out = term if out is None else out | term
     return out
 

@@ -22,11 +22,10 @@ import numpy as np
 
 from .. import _paper, gas, units
 from .._jit import top_filter_jit
-from .._results import INVALID, Regime
+from .._results import INVALID, Regime, flag
 from .._safe import double_where
 from .._validate import check_finite, check_range, check_shape, is_concrete
 from ..aero import (
-    SurfaceState,
     chavez_schmidt_integrals,
     chavez_schmidt_pressure,
     piston_increment,
@@ -34,6 +33,7 @@ from ..aero import (
     plume_state,
     rotate,
     skin_friction,
+    state_from_turn,
     surface_velocity,
 )
 from ..vehicle import Vehicle
@@ -76,10 +76,6 @@ def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
     return jnp.where(out, jnp.int32(Regime.OUT_OF_TABLE1_RANGE), jnp.int32(0))
 
 
-def _flag(cond, flag):
-    return jnp.where(cond, jnp.int32(flag), jnp.int32(0))
-
-
 class _Inputs(eqx.Module):
     V: jax.Array
     h: jax.Array
@@ -102,7 +98,7 @@ def _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     eta_dot = jnp.asarray(eta_dot, dtype)
     finite = (jnp.all(jnp.isfinite(jnp.stack([V, h, alpha, Q, delta_e, phi])))
               & jnp.all(jnp.isfinite(eta)) & jnp.all(jnp.isfinite(eta_dot)))
-    regime = _flag(~finite, Regime.NONFINITE_INPUT)
+    regime = flag(~finite, Regime.NONFINITE_INPUT)
     nominal = (8000.0, 85000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5)
     x = _Inputs(*(double_where(finite, v, s) for v, s in
                   zip((V, h, alpha, Q, eta, eta_dot, delta_e, phi), nominal)))
@@ -214,7 +210,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     p_inf, T_inf = atm.p, atm.T
     M_inf = x.V / atm.a
     subsonic = M_inf <= 1.0
-    regime = regime | _flag(subsonic, Regime.SUBSONIC)
+    regime = regime | flag(subsonic, Regime.SUBSONIC)
     M_inf = double_where(~subsonic, M_inf, 8.0)
     qbar = 0.5 * atm.rho * x.V * x.V
 
@@ -228,7 +224,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     d_el = x.alpha + x.delta_e + dtau2
     turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb, x.alpha + sf.eps_n,
                                        d_el, -d_el]), gamma=gam)
-    st = _surface_states(turns, p_inf, T_inf, gam)
+    st = state_from_turn(turns, p_inf, T_inf, gam)
     regime = regime | jnp.bitwise_or.reduce(st.regime)
 
     # --- engine (paper section 2.3, SPEC 7); the bow shock is the forebody panel's turn -------
@@ -283,7 +279,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     D = -Fx_t * ca - Fz_t * sa
     M = M_aero + M_thrust
 
-    regime = regime | _flag(neg_flat | neg_aft, Regime.NEGATIVE_PRESSURE)
+    regime = regime | flag(neg_flat | neg_aft, Regime.NEGATIVE_PRESSURE)
     bad = (regime & int(INVALID)) != 0
 
     def nanify(v):
@@ -308,16 +304,6 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     extras = jax.tree_util.tree_map(nanify, extras)
     return Forces(L=nanify(L), D=nanify(D), T=nanify(thrust), M=nanify(M), N=nanify(N_gen),
                   regime=regime, extras=extras)
-
-
-def _surface_states(tr, p_inf, T_inf, gamma) -> SurfaceState:
-    """Edge states of the turned freestream (what `aero.panel_state` returns, from a turn that
-    is shared with the engine's bow shock)."""
-    p = p_inf * tr.p_ratio
-    T = T_inf * tr.T_ratio
-    a = jnp.sqrt(gamma * units.R_AIR * T)
-    return SurfaceState(p=p, T=T, rho=p / (units.R_AIR * T), a=a, M=tr.M2, V=tr.M2 * a,
-                        regime=jnp.asarray(tr.regime, jnp.int32))
 
 
 _core_jit = top_filter_jit(_forces_core)

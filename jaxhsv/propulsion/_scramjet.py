@@ -19,7 +19,7 @@ import jax.numpy as jnp
 
 from .. import gas, units
 from .._jit import top_jit
-from .._results import Regime
+from .._results import Regime, flag
 from .._safe import double_where
 from .._validate import check_range
 
@@ -120,10 +120,6 @@ class EngineResult(eqx.Module):
 # helpers
 
 
-def _flag(cond, flag):
-    return jnp.where(cond, jnp.int32(int(flag)), jnp.int32(0))
-
-
 def _heat_per_unit_mass(H_f):
     """Fuel heating value BTU/lbm -> ft*lbf/slug (units.BTU_TO_FT_LBF, units.SLUG_TO_LBM)."""
     return H_f * (units.BTU_TO_FT_LBF * units.SLUG_TO_LBM)
@@ -191,7 +187,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     # Domain guards that are not the gas functions' business (bad values => NaN + flag).
     supersonic_inf = M_inf > 1.0
     M_inf = double_where(supersonic_inf, M_inf, 8.0)
-    regime = _flag(~finite, Regime.NONFINITE_INPUT) | _flag(~supersonic_inf, Regime.SUBSONIC)
+    regime = flag(~finite, Regime.NONFINITE_INPUT) | flag(~supersonic_inf, Regime.SUBSONIC)
 
     R = units.R_AIR
     cp = gamma * R / (gamma - 1.0)
@@ -218,7 +214,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     # turn() flags its own failures (detached, Prandtl-Meyer limit); a weak shock close to
     # detachment can also leave station 1 subsonic, which no supersonic inlet can swallow.
     sub1 = ~ok1 & (bow.regime == 0)
-    regime = regime | _flag(sub1, Regime.SUBSONIC | Regime.INLET_UNSTART)
+    regime = regime | flag(sub1, Regime.SUBSONIC | Regime.INLET_UNSTART)
     # NaN values of an invalid point must not reach products whose other factor carries the
     # gradient (0 * NaN = NaN in reverse mode): sanitise them too.
     beta_w = double_where(ok1, beta_w, 0.3)
@@ -241,7 +237,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     M2 = cowl.M2
     ok2 = cowl.valid & jnp.isfinite(M2) & (M2 > 1.0)
     cowl_regime = cowl.regime.astype(jnp.int32)
-    regime = regime | cowl_regime | _flag(~ok2, Regime.INLET_UNSTART)
+    regime = regime | cowl_regime | flag(~ok2, Regime.INLET_UNSTART)
     M2 = double_where(ok2, M2, 5.0)
     p2 = p1 * double_where(ok2, cowl.p_ratio, 1.0)
     T2 = T1 * double_where(ok2, cowl.T_ratio, 1.0)
@@ -252,7 +248,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     isen2 = gas.isentropic(M2, gamma=gamma)
     a3 = A_d * isen2.A_Astar
     ok3 = a3 > 1.0
-    regime = regime | _flag(~ok3, Regime.INLET_UNSTART)
+    regime = regime | flag(~ok3, Regime.INLET_UNSTART)
     M3 = gas.mach_from_area_ratio(double_where(ok3, a3, 2.0), gamma=gamma)
     isen3 = gas.isentropic(M3, gamma=gamma)
     T0_3, p0_3 = T0_2, p0_2
@@ -269,7 +265,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     ratio4 = T0_4 / T0_star
     phi_choke = _phi_for_delta_T0(T0_star - T0_3, eta_c, f_st, H_f, cp)
     ok4 = ratio4 <= 1.0
-    regime = regime | _flag(~ok4, Regime.THERMAL_CHOKING)
+    regime = regime | flag(~ok4, Regime.THERMAL_CHOKING)
     # Below (gamma^2-1)/gamma^2 the supersonic branch has M -> inf; reachable only with heat
     # removal (phi < 0 inside jit): NaN without a dedicated flag (see docs/propulsion.md).
     on_branch = ratio4 > (gamma * gamma - 1.0) / (gamma * gamma)
@@ -287,7 +283,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     isen4 = gas.isentropic(M4, gamma=gamma)
     ae = A_n * isen4.A_Astar
     oke = ae >= 1.0
-    regime = regime | _flag(~oke, Regime.SUBSONIC)
+    regime = regime | flag(~oke, Regime.SUBSONIC)
     M_e = gas.mach_from_area_ratio(double_where(oke, ae, 2.0), gamma=gamma)
     isene = gas.isentropic(M_e, gamma=gamma)
     T_e = T0_4 * isene.T_T0
