@@ -7,7 +7,7 @@ from jaxhsv.models.registry import MODEL_NAMES, get_model
 
 
 def test_names_and_parker():
-    assert MODEL_NAMES == ("fpm", "paper-com", "parker-com", "fitted-com")
+    assert MODEL_NAMES == ("fpm", "paper-com", "parker-com", "fitted-com", "fitted-com-extended")
     m = get_model("parker-com")
     assert isinstance(m, ParkerCOM) and m.n_modes == 0
 

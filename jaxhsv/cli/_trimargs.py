@@ -3,7 +3,7 @@
 from ._common import add_vehicle_arg
 
 
-MODELS = ("fpm", "paper-com", "parker-com", "fitted-com")
+MODELS = ("fpm", "paper-com", "parker-com", "fitted-com", "fitted-com-extended")
 
 
 def add_condition_args(p):

@@ -8,9 +8,11 @@ from ..models.com import CoefficientSet as CoefficientSet
 from .compare import compare as compare, table7_check as table7_check
 from .lsq import FitError as FitError, fit as fit, goodness_of_fit as goodness_of_fit
 from .terms import (
+    EXTENDED_TERMS as EXTENDED_TERMS,
     FORCES as FORCES,
     PAPER_TERMS as PAPER_TERMS,
     design_matrix as design_matrix,
     paper_terms as paper_terms,
     parse_term as parse_term,
+    term_set as term_set,
 )

@@ -20,6 +20,18 @@ per iteration) -- faster, but its value suffers cancellation near the minimum, w
 line search at a relative gradient of about 1e-8 (measured), so it is not the default. ``method="lstsq"``: the exact minimiser by ``jnp.linalg.lstsq`` (SVD) of
 the scaled, weighted, ridge-augmented system -- the cross-check.
 
+**Anchors** (a trim-consistency term, issue 11 item 5): ``anchors`` are k extra points (the
+physics-based model's coefficients at its trim states, see ``trim_anchors``) that enter the
+objective as
+
+    J_a(c) = J(c) + 1/2 * anchor_weight * (1/k) * sum_a (y_a - x_a . c)^2
+
+so that with a large ``anchor_weight`` the fit reproduces the physics-based model's forces at
+its trim exactly: the trim equations of the curve-fit model then hold at the physics-based
+model's trim, which is what makes the two trims agree. Both methods solve the same J_a (the
+anchor rows are appended to the scaled system). Anchors are not samples: they are never held
+out and do not enter the goodness of fit; their residuals are in ``stats[force]["anchor"]``.
+
 Goodness of fit (``goodness_of_fit``): R^2, RMSE, max |error|, normalised RMSE and the
 "fitting error" = sqrt(SSE / (n - p)) (the regression standard error, what MATLAB's ``fitlm`` /
 ``regress`` print as "Root Mean Squared Error"), each on the training samples and on held-out
@@ -259,6 +271,8 @@ def fit(
     gtol: float = 1e-12,
     throw: bool = False,
     provenance: dict | None = None,
+    anchors=None,
+    anchor_weight: float = 1e4,
 ) -> CoefficientSet:
     """Fit linear-in-coefficients curve fits to a database (paper eq. 30).
 
@@ -279,6 +293,10 @@ def fit(
         gram, adam_steps, adam_lr, max_iter, gtol: optax settings (see module docstring).
         throw: raise ``FitError`` if an optax fit does not reach ``gtol``.
         provenance: extra provenance merged into the set's (the database header's is added).
+        anchors: optional mapping field -> 1-D array of k points (the variables of ``terms``
+            and the targets), e.g. from ``trim_anchors``: the trim-consistency term of the
+            module docstring. Default None (no anchors; the objective is J).
+        anchor_weight: weight of the anchor term relative to the data term (> 0; default 1e4).
 
     Returns:
         ``CoefficientSet`` with ``stats[force]`` = ``{"train": {...}, "test": {...},
@@ -318,6 +336,14 @@ def fit(
         if not np.all(np.isfinite(weights)) or np.any(weights < 0):
             raise ValueError("weights must be finite and >= 0")
 
+    if anchors is not None:
+        anchors = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in anchors.items()}
+        k_anchor = {len(v) for v in anchors.values()}
+        if len(k_anchor) != 1:
+            raise ValueError(f"anchors: every field needs the same length; got {k_anchor}")
+        if not (anchor_weight > 0 and math.isfinite(anchor_weight)):
+            raise ValueError(f"anchor_weight={anchor_weight} must be a finite number > 0")
+
     import jax
 
     fdtype = np.float64 if jax.config.jax_enable_x64 else np.float32
@@ -348,14 +374,28 @@ def fit(
         Xt, yt, wt = X[tr].astype(fdtype), y[tr].astype(fdtype), w[tr].astype(fdtype)
         mu, s, Zw, yw = _scaled_system(Xt, yt, wt, const)
         st = {"n_excluded": n_excl, "method": method, "ridge": ridge}
+        ridge_f = ridge
+        if anchors is not None:
+            if f not in anchors:
+                raise ValueError(f"anchors: target {f!r} is missing")
+            Xa = np.asarray(design_matrix(anchors, ts), dtype=np.float64)
+            ya = anchors[f]
+            if not (np.all(np.isfinite(Xa)) and np.all(np.isfinite(ya))):
+                raise ValueError(f"anchors: non-finite terms or target for {f}")
+            na, ka = Zw.shape[0], Xa.shape[0]
+            # rows scaled so that the mean over all rows is J_a * n / (n + k), ridge likewise
+            fac = math.sqrt(na * anchor_weight / ka)
+            Zw = np.concatenate([Zw, (fac * (Xa - mu) / s).astype(fdtype)])
+            yw = np.concatenate([yw, (fac * ya).astype(fdtype)])
+            ridge_f = ridge * na / (na + ka)
         b_exact = None
         if method == "lstsq" or cross_check:
-            b_exact = _unscale(_solve_lstsq(Zw, yw, ridge, const), mu, s, const)
+            b_exact = _unscale(_solve_lstsq(Zw, yw, ridge_f, const), mu, s, const)
         if method == "optax":
             b, info = _solve_optax(
                 Zw,
                 yw,
-                ridge,
+                ridge_f,
                 const,
                 gram=gram,
                 adam_steps=adam_steps,
@@ -381,6 +421,12 @@ def fit(
         yhat = X @ b
         st["train"] = goodness_of_fit(y[tr], yhat[tr], p, w[tr])
         st["test"] = goodness_of_fit(y[te], yhat[te], p, w[te])
+        if anchors is not None:
+            st["anchor"] = {
+                "weight": float(anchor_weight),
+                "target": anchors[f].tolist(),
+                "residual": (anchors[f] - Xa @ b).tolist(),
+            }
         coeffs[f] = dict(zip(ts, b.tolist()))
         stats[f] = st
         used_vars |= set(term_variables(ts))
@@ -399,6 +445,11 @@ def fit(
         "weighted": weights is not None,
         "n_samples": int(n),
     }
+    if anchors is not None:
+        prov["anchors"] = {
+            "weight": float(anchor_weight),
+            "points": {k: v.tolist() for k, v in anchors.items()},
+        }
     header = getattr(data, "header", None)
     if header:
         dprov = header.get("provenance", {})

@@ -13,9 +13,11 @@ the ranges the fit was made over, its goodness-of-fit statistics and its provena
 ``CurveFitModel`` turns a set into an ``AbstractModel`` usable by the equations of motion, trim,
 linearisation, simulation and the database generator.
 
-Built-in sets: ``paper_coefficients()`` (Tables 2-6 as printed) and ``fitted_coefficients()``
+Built-in sets: ``paper_coefficients()`` (Tables 2-6 as printed), ``fitted_coefficients()``
 (fitted by ``scripts/fit_com.py`` to the physics-based model of the paper-calibrated vehicle,
-shipped as ``jaxhsv/models/data/fitted_coefficients.json``). Parker's rigid COM is
+shipped as ``jaxhsv/models/data/fitted_coefficients.json``) and
+``fitted_extended_coefficients()`` (the extended term set with the trim-consistency term,
+``fitted_coefficients_extended.json``; issue 11). Parker's rigid COM is
 ``jaxhsv.models.parker``.
 """
 
@@ -493,6 +495,20 @@ def paper_com(**kwargs) -> CurveFitModel:
 FITTED_COEFFICIENTS_PATH = os.path.join(
     os.path.dirname(__file__), "data", "fitted_coefficients.json"
 )
+
+
+# The extended term set (jaxhsv.fitting.terms.EXTENDED_TERMS) with the trim-consistency term,
+# fitted by `python scripts/fit_com.py --terms extended` (issue 11 item 5; docs/data.md 6a).
+FITTED_EXTENDED_COEFFICIENTS_PATH = os.path.join(
+    os.path.dirname(__file__), "data", "fitted_coefficients_extended.json"
+)
+
+
+def fitted_extended_coefficients() -> CoefficientSet:
+    """The extended, trim-anchored set shipped as ``fitted_coefficients_extended.json``
+    (``fitted_com(FITTED_EXTENDED_COEFFICIENTS_PATH)`` is its model; registry name
+    ``fitted-com-extended``)."""
+    return fitted_coefficients(FITTED_EXTENDED_COEFFICIENTS_PATH)
 
 
 def fitted_coefficients(path=None) -> CoefficientSet:

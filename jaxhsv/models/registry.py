@@ -2,7 +2,7 @@
 
 Names: ``fpm`` (physics-based model of a vehicle), ``paper-com`` (the paper's Tables 2-6 as
 printed), ``parker-com`` (Parker et al. 2007 rigid COM), ``fitted-com`` (eq. 30 fitted to our
-physics-based model).
+physics-based model), ``fitted-com-extended`` (the extended term set, trim-anchored; issue 11).
 """
 
 import importlib
@@ -11,7 +11,7 @@ import os
 from .base import AbstractModel
 
 
-MODEL_NAMES = ("fpm", "paper-com", "parker-com", "fitted-com")
+MODEL_NAMES = ("fpm", "paper-com", "parker-com", "fitted-com", "fitted-com-extended")
 VEHICLE_NAMES = ("calibrated", "literature")
 
 
@@ -30,7 +30,7 @@ def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
     """Build a model by name.
 
     Args:
-        name: one of 'fpm', 'paper-com', 'parker-com', 'fitted-com'.
+        name: one of 'fpm', 'paper-com', 'parker-com', 'fitted-com', 'fitted-com-extended'.
         vehicle: 'calibrated' (default, the paper-calibrated vehicle), 'literature', or a
             ``jaxhsv.vehicle.Vehicle``; used by 'fpm' only (the COMs carry their own constants:
             'fitted-com' those of the vehicle it was fitted to, 'paper-com' and 'parker-com'
@@ -62,6 +62,8 @@ def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
         com = importlib.import_module("jaxhsv.models.com")
         if name == "paper-com":
             return com.paper_com()
+        if name == "fitted-com-extended":
+            return com.fitted_com(com.FITTED_EXTENDED_COEFFICIENTS_PATH)
         return com.fitted_com(coeffs)
     except (ImportError, AttributeError, FileNotFoundError) as exc:
         raise ValueError(f"model {name!r} is not available in this installation: {exc}") from exc
