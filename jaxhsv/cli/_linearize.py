@@ -14,7 +14,8 @@ def add_parser(subparsers):
         help="linearise at trim: A, B, poles, transmission zeros, modes",
         description="Linearise the equations of motion at the trim (jax.jacfwd), with poles, "
         "SISO transmission zeros for inputs delta_e, phi and outputs V, h, gamma, alpha, and "
-        "the classified modes (SPEC §10).",
+        "the classified modes (SPEC §10). JSON: every mode has 'stable' and 'max_real_part', and "
+        "'stability' maps mode name -> stable.",
     )
     add_condition_args(p)
     p.add_argument("--plot", metavar="PATH", help="write the pole-zero map (paper Figure 9)")
@@ -36,6 +37,7 @@ def compute(model, r, check_fd=False):
             z = transmission_zeros(ss, i, o)
             zeros[f"{i}->{o}"] = [[float(v.real), float(v.imag)] for v in z]
     p = poles(ss)
+    modes = [_mode_dict(m) for m in classify_modes(ss)]
     return ss, {
         "states": list(ss.states),
         "inputs": list(ss.inputs),
@@ -45,10 +47,21 @@ def compute(model, r, check_fd=False):
         "C": np.asarray(ss.C).tolist(),
         "poles": [[float(v.real), float(v.imag)] for v in p],
         "zeros": zeros,
-        "modes": [m.to_dict() for m in classify_modes(ss)],
+        "modes": modes,
+        "stability": {m["name"]: m["stable"] for m in modes},
         "fd_max_rel_diff": float(ss.fd_max_rel_diff) if check_fd else None,
         "trim": trim_dict(r, model),
     }
+
+
+def _mode_dict(mode):
+    """A classified mode as JSON, with ``stable`` (every eigenvalue has Re < 0) and
+    ``max_real_part`` [1/s]: how far the least stable eigenvalue is from the imaginary axis, so a
+    reader can tell a clearly stable mode from one that sits on the axis (the FPM's phugoid at
+    Table 7 has Re ~ -2e-5 1/s: stable, but only just; docs/analysis.md)."""
+    d = mode.to_dict()
+    d["max_real_part"] = max(e[0] for e in d["eigenvalues"])
+    return d
 
 
 def run(args):
@@ -71,7 +84,7 @@ def run(args):
         ev = ", ".join(f"{a:+.4g}{b:+.4g}j" for a, b in m["eigenvalues"])
         dom = ", ".join(s for s, _ in m["dominant_states"])
         print(f"  {m['name']:>12}: {ev}  (omega {m['frequency_rad_s']:.4g} rad/s, "
-              f"zeta {m['damping']:.3g}; {dom})")
+              f"zeta {m['damping']:.3g}; {'stable' if m['stable'] else 'UNSTABLE'}; {dom})")
     print(f"zeros {args.input}->{args.output}: "
           + ", ".join(f"{a:+.5g}{b:+.5g}j" for a, b in out["zeros"][f"{args.input}->{args.output}"]))
     if args.check_fd:
