@@ -18,6 +18,7 @@ import traceback
 import numpy as np
 
 from .. import _paper
+from ._com_fit import step_com_extended
 from ._markdown import AGREES, CALIBRATED, DIFFERS, Report, fmt_range, fmt_roots, html_problems
 
 
@@ -758,10 +759,12 @@ STEPS = [
     ("fit", step_fit),
     ("trim", step_trim),
     ("stability", step_stability),
+    ("com_extended", step_com_extended),
     ("parker", step_parker),
     ("misprints", step_misprints),
 ]
 RUN_ORDER = ("vehicle", "structure", "fit", "trim", "aero", "stability", "parker", "misprints")
+RUN_ORDER += ("com_extended",)  # issue 11 item 5: after trim (reads the FPM trim)
 
 
 # --------------------------------------------------------------------------------------------
