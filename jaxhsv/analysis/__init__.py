@@ -3,6 +3,7 @@
 from ._envelope import (
     LinearEnvelope as LinearEnvelope,
     linearize_envelope as linearize_envelope,
+    linearize_envelope_chunked as linearize_envelope_chunked,
     load_envelope as load_envelope,
     save_envelope as save_envelope,
     save_envelope_mat as save_envelope_mat,

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import io as _io
 import json
+import math
 import os
 import zipfile
 
@@ -46,11 +47,22 @@ HEADER_KEY = "__header__"
 _TRIM_ARRAYS = tuple(f.name for f in dataclasses.fields(TrimResult) if f.name != "n_modes")
 
 _UNITS = {
-    "mach": "-", "altitude": "ft", "alpha": "rad", "delta_e": "rad", "phi": "-",
-    "eta": "ft*slug^0.5", "V": "ft/s", "h": "ft", "converged": "bool",
-    "A": "SPEC section 1 state units per s", "B": "state units per s per input unit",
-    "C": "output units per state unit", "D": "-", "poles": "1/s",
-    "result": "jaxhsv.analysis.TrimCode", "regime": "jaxhsv._results.Regime bit flags",
+    "mach": "-",
+    "altitude": "ft",
+    "alpha": "rad",
+    "delta_e": "rad",
+    "phi": "-",
+    "eta": "ft*slug^0.5",
+    "V": "ft/s",
+    "h": "ft",
+    "converged": "bool",
+    "A": "SPEC section 1 state units per s",
+    "B": "state units per s per input unit",
+    "C": "output units per state unit",
+    "D": "-",
+    "poles": "1/s",
+    "result": "jaxhsv.analysis.TrimCode",
+    "regime": "jaxhsv._results.Regime bit flags",
 }
 
 
@@ -60,7 +72,8 @@ def _pair_key(pair):
 
 def _mode_names(n_modes):
     return ("short_period", "phugoid", "altitude") + tuple(
-        f"flex{k}" for k in range(1, n_modes + 1))
+        f"flex{k}" for k in range(1, n_modes + 1)
+    )
 
 
 def _mode_size(name):
@@ -153,24 +166,44 @@ class LinearEnvelope:
             raise ValueError(f"grid point ({i}, {j}) did not converge: {self.reasons[i][j]}")
         p = self.point(i, j)
         nan = np.asarray(np.nan)
-        return StateSpace(A=self.A[i, j], B=self.B[i, j], C=self.C[i, j], D=self.D[i, j],
-                          x0=np.asarray(p.x), u0=np.asarray(p.u), fd_max_rel_diff=nan,
-                          states=self.states, inputs=self.inputs, outputs=self.outputs)
+        return StateSpace(
+            A=self.A[i, j],
+            B=self.B[i, j],
+            C=self.C[i, j],
+            D=self.D[i, j],
+            x0=np.asarray(p.x),
+            u0=np.asarray(p.u),
+            fd_max_rel_diff=nan,
+            states=self.states,
+            inputs=self.inputs,
+            outputs=self.outputs,
+        )
 
     def to_python_control(self) -> list:
         """The whole family as python-control models: a list of n_m lists of n_h entries, each
         a ``control.StateSpace`` or None where the trim did not converge."""
         from ._linear import to_python_control
 
-        return [[to_python_control(self.state_space(i, j)) if self.converged[i, j] else None
-                 for j in range(self.shape[1])] for i in range(self.shape[0])]
+        return [
+            [
+                to_python_control(self.state_space(i, j)) if self.converged[i, j] else None
+                for j in range(self.shape[1])
+            ]
+            for i in range(self.shape[0])
+        ]
 
     def failures(self) -> list[dict]:
         """``[{mach, altitude_ft, reason}]`` for every unconverged point (row-major order)."""
-        return [{"mach": float(self.machs[i]), "altitude_ft": float(self.altitudes[j]),
-                 "reason": self.reasons[i][j]}
-                for i in range(self.shape[0]) for j in range(self.shape[1])
-                if not self.converged[i, j]]
+        return [
+            {
+                "mach": float(self.machs[i]),
+                "altitude_ft": float(self.altitudes[j]),
+                "reason": self.reasons[i][j],
+            }
+            for i in range(self.shape[0])
+            for j in range(self.shape[1])
+            if not self.converged[i, j]
+        ]
 
     def point_dict(self, i: int, j: int) -> dict:
         """JSON-able summary of grid point (i, j) (CLI ``--json`` ``points`` entries)."""
@@ -202,10 +235,16 @@ class LinearEnvelope:
             "short_period_pole": num(self.short_period_pole[i, j]) if ok else None,
             "phugoid_real": num(self.phugoid_real[i, j]) if ok else None,
             "zeros": {k: cplx(z[i, j]) if ok else [] for k, z in self.zeros.items()},
-            "modes": {m: {"eigenvalues": cplx(self.mode_eigenvalues[m][i, j]),
-                          "frequency_rad_s": num(self.mode_frequency[m][i, j]),
-                          "damping": num(self.mode_damping[m][i, j])} if ok else None
-                      for m in self.modes},
+            "modes": {
+                m: {
+                    "eigenvalues": cplx(self.mode_eigenvalues[m][i, j]),
+                    "frequency_rad_s": num(self.mode_frequency[m][i, j]),
+                    "damping": num(self.mode_damping[m][i, j]),
+                }
+                if ok
+                else None
+                for m in self.modes
+            },
         }
         return d
 
@@ -215,19 +254,27 @@ class LinearEnvelope:
             "n_points": int(self.converged.size),
             "n_converged": self.n_converged,
             "failures": self.failures(),
-            "points": [self.point_dict(i, j) for i in range(self.shape[0])
-                       for j in range(self.shape[1])],
+            "points": [
+                self.point_dict(i, j) for i in range(self.shape[0]) for j in range(self.shape[1])
+            ],
         }
 
     # --- arrays for the files -------------------------------------------------------------
     def arrays(self) -> dict:
         """Every array of the envelope by field name (the ``.npz`` entries)."""
-        out = {"mach": np.asarray(self.machs, float), "altitude": np.asarray(self.altitudes, float),
-               "converged": self.converged, "A": self.A, "B": self.B, "C": self.C, "D": self.D,
-               "poles": self.poles}
+        out = {
+            "mach": np.asarray(self.machs, float),
+            "altitude": np.asarray(self.altitudes, float),
+            "converged": self.converged,
+            "A": self.A,
+            "B": self.B,
+            "C": self.C,
+            "D": self.D,
+            "poles": self.poles,
+        }
         for name in _TRIM_ARRAYS:
             out[f"trim_{name}"] = np.asarray(getattr(self.trim, name))
-        for (i, o) in ZERO_PAIRS:
+        for i, o in ZERO_PAIRS:
             out[f"zeros_{i}_{o}"] = self.zeros[_pair_key((i, o))]
         for m in self.modes:
             out[f"mode_{m}_eigenvalues"] = self.mode_eigenvalues[m]
@@ -280,10 +327,230 @@ def linearize_envelope(
     """
     ms = _check_axis("mach", mach, 1.0, None, True)
     hs = _check_axis("altitude", altitude, -16404.0, 282152.0, False, unit="ft")
-    res = trim_envelope(model, ms, hs, bounds=bounds, max_steps=max_steps, solver=solver,
-                        tol=tol, retry=retry, dtype=dtype)
+    res = trim_envelope(
+        model,
+        ms,
+        hs,
+        bounds=bounds,
+        max_steps=max_steps,
+        solver=solver,
+        tol=tol,
+        retry=retry,
+        dtype=dtype,
+    )
     res = jax.tree_util.tree_map(np.asarray, res)
     return _analyse(model.n_modes, ms, hs, res)
+
+
+#: Points per chunk of ``linearize_envelope_chunked`` by default (ours: small enough for a
+#: resume to lose little, large enough that the vmapped trim keeps its vector width).
+CHUNK_POINTS = 64
+
+
+def default_chunk_altitudes(n_m: int, n_h: int) -> int:
+    """Altitude columns per chunk by default: about ``CHUNK_POINTS`` points, at least one
+    column, at most the whole grid (which is then one chunk, today's single call)."""
+    return int(min(n_h, max(1, math.ceil(CHUNK_POINTS / max(n_m, 1)))))
+
+
+def envelope_chunks(n_h: int, chunk_altitudes: int) -> list[tuple[int, int]]:
+    """``[(first, stop), ...]``: the altitude columns of each chunk."""
+    k = int(chunk_altitudes)
+    return [(a, min(a + k, n_h)) for a in range(0, n_h, k)]
+
+
+def _take_columns(env: LinearEnvelope, stop: int) -> LinearEnvelope:
+    """The first ``stop`` altitude columns of ``env`` (drops a chunk's padding)."""
+    col = lambda a: np.asarray(a)[:, :stop]
+    return dataclasses.replace(
+        env,
+        altitudes=env.altitudes[:stop],
+        trim=jax.tree_util.tree_map(col, env.trim),
+        A=col(env.A),
+        B=col(env.B),
+        C=col(env.C),
+        D=col(env.D),
+        poles=col(env.poles),
+        zeros={k: col(v) for k, v in env.zeros.items()},
+        mode_eigenvalues={k: col(v) for k, v in env.mode_eigenvalues.items()},
+        mode_frequency={k: col(v) for k, v in env.mode_frequency.items()},
+        mode_damping={k: col(v) for k, v in env.mode_damping.items()},
+        reasons=tuple(tuple(r[:stop]) for r in env.reasons),
+    )
+
+
+def concat_altitudes(parts) -> LinearEnvelope:
+    """Join envelopes of the same Mach values side by side (altitude columns in order)."""
+    first = parts[0]
+    cat = lambda *a: np.concatenate([np.asarray(x) for x in a], axis=1)
+
+    def dicts(name):
+        return {k: cat(*(getattr(p, name)[k] for p in parts)) for k in getattr(first, name)}
+
+    return dataclasses.replace(
+        first,
+        altitudes=np.concatenate([p.altitudes for p in parts]),
+        trim=jax.tree_util.tree_map(cat, *(p.trim for p in parts)),
+        **{k: cat(*(getattr(p, k) for p in parts)) for k in ("A", "B", "C", "D", "poles")},
+        zeros=dicts("zeros"),
+        mode_eigenvalues=dicts("mode_eigenvalues"),
+        mode_frequency=dicts("mode_frequency"),
+        mode_damping=dicts("mode_damping"),
+        reasons=tuple(
+            tuple(x for p in parts for x in p.reasons[i]) for i in range(first.machs.size)
+        ),
+    )
+
+
+def linearize_envelope_chunked(
+    model: AbstractModel,
+    mach,
+    altitude,
+    *,
+    partial_dir,
+    resume: bool = False,
+    chunk_altitudes: int | None = None,
+    group=None,
+    fingerprint_extra=None,
+    **kwargs,
+) -> LinearEnvelope | None:
+    """``linearize_envelope`` in chunks of altitude columns, each written to ``partial_dir``
+    as it finishes (resumable; shared between processes with ``group``).
+
+    A chunk is every Mach value at ``chunk_altitudes`` consecutive altitudes, so the
+    continuation in Mach of ``trim_envelope`` (each point warm-started from the same altitude
+    one Mach row down) runs inside a chunk exactly as in the whole grid: every point gets the
+    same solver path, and the assembled arrays equal one ``linearize_envelope`` call (tested
+    bit for bit on Parker's COM with failing points). The last chunk is padded by repeating its
+    last altitude (one compilation for all chunks) and trimmed after.
+
+    Files: ``partial_dir/manifest.json`` (the fingerprint of model, grid, chunking and
+    options) and ``chunk_NNNNNN.npz`` (``save_envelope`` files of the chunk's columns, their
+    SHA-256 checked on resume and assembly). With ``resume`` valid chunks are kept, whichever
+    process wrote them, and a different model/grid/chunking is refused; without it the folder
+    is cleared. The caller writes the result and removes the folder.
+
+    Args:
+        model, mach, altitude, **kwargs: as for ``linearize_envelope``.
+        partial_dir: the chunk folder (``OUT.partial``; on a file system every process sees).
+        resume: keep valid chunks of an interrupted run.
+        chunk_altitudes: altitude columns per chunk (default ``default_chunk_altitudes``).
+        group: a ``jaxhsv._distributed.ProcessGroup`` (default: this process alone); process
+            I computes chunks k with k % N == I.
+        fingerprint_extra: JSON-able options to include in the fingerprint (CLI options).
+
+    Returns:
+        The assembled ``LinearEnvelope`` on process 0; None on the others.
+
+    Raises:
+        ValueError: bad grid, ``chunk_altitudes`` < 1, or ``resume`` against another job.
+        jaxhsv._distributed.DistributedError: another process failed, died or hung.
+    """
+    from .. import _distributed as dist
+    from ..data import io as dio
+
+    group = dist.ProcessGroup() if group is None else group
+    ms = _check_axis("mach", mach, 1.0, None, True)
+    hs = _check_axis("altitude", altitude, -16404.0, 282152.0, False, unit="ft")
+    k = default_chunk_altitudes(ms.size, hs.size) if chunk_altitudes is None else chunk_altitudes
+    if int(k) < 1:
+        raise ValueError(f"chunk_altitudes={chunk_altitudes} must be >= 1")
+    k = int(min(int(k), hs.size))
+    chunks = envelope_chunks(hs.size, k)
+    opts = {n: repr(v) for n, v in sorted(kwargs.items())}  # bounds, solver, tol, dtype, ...
+    fp = dio.fingerprint(
+        {
+            **dio.model_provenance(model),
+            "machs": ms.tolist(),
+            "altitudes": hs.tolist(),
+            "chunk_altitudes": k,
+            "options": opts,
+            "extra": fingerprint_extra or {},
+        }
+    )
+    manifest = {
+        "format": FORMAT + "-partial",
+        "fingerprint": fp,
+        "grid": [ms.size, hs.size],
+        "chunk_altitudes": k,
+        "n_chunks": len(chunks),
+    }
+    pdir = os.fspath(partial_dir)
+    mpath = os.path.join(pdir, "manifest.json")
+    if group.is_main:
+        if resume and os.path.exists(mpath):
+            with open(mpath) as f:
+                old = json.load(f)
+            _check_envelope_resume(old, manifest, pdir)
+            dist.clean_partial(
+                pdir, keep=["manifest.json"] + [f"chunk_{i:06d}.npz" for i in range(len(chunks))]
+            )
+        else:
+            dist.clean_partial(pdir)
+            os.makedirs(pdir, exist_ok=True)
+            dio.atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
+    run_id = dist.new_run_id(group)
+    if not group.is_main:
+        with open(mpath) as f:  # the same job on every process, or none
+            _check_envelope_resume(json.load(f), manifest, pdir)
+
+    def path(i):
+        return os.path.join(pdir, f"chunk_{i:06d}.npz")
+
+    def valid(i, a, b):
+        try:
+            hdr = read_envelope_header(path(i))
+            if hdr.get("provenance", {}).get("fingerprint") != fp or hdr["grid"] != [
+                ms.size,
+                b - a,
+            ]:
+                return None
+            return load_envelope(path(i))
+        except (OSError, ValueError, KeyError):
+            return None  # missing, truncated or corrupted: recompute
+
+    with dist.Marker(pdir, group, run_id) as marker:
+        for i, (a, b) in enumerate(chunks):
+            if not group.owns(i) or (resume and valid(i, a, b) is not None):
+                continue
+            cols = hs[a:b]
+            if cols.size < k:  # pad: one compiled shape for every chunk
+                cols = np.concatenate([cols, np.full(k - cols.size, cols[-1])])
+            env = _take_columns(linearize_envelope(model, ms, cols, **kwargs), b - a)
+            save_envelope(
+                path(i), env, {"fingerprint": fp, "chunk": i, "columns": [a, b]}, created=""
+            )
+            marker.stats = {"computed": marker.stats.get("computed", 0) + 1}
+        # Leave jax.distributed before the marker says done: once it does, process 0 may
+        # finish and take the coordination service with it.
+        group.disconnect()
+    if not group.is_main:
+        return None
+    if group.distributed:
+        dist.wait_for_all(pdir, group, run_id)
+    parts = []
+    for i, (a, b) in enumerate(chunks):
+        env = valid(i, a, b)
+        if env is None:
+            raise ValueError(
+                f"{path(i)}: chunk {i} is missing or corrupted after the run; "
+                "rerun with --resume to recompute it"
+            )
+        parts.append(env)
+    return dataclasses.replace(concat_altitudes(parts), machs=ms, altitudes=hs)
+
+
+def _check_envelope_resume(old, new, where):
+    for key, what in (
+        ("grid", "grid"),
+        ("chunk_altitudes", "chunking (--chunk-altitudes)"),
+        ("fingerprint", "model, grid values or options"),
+    ):
+        if old.get(key) != new.get(key):
+            raise ValueError(
+                f"refusing to resume from {where}: the {what} differ from the "
+                f"interrupted run; rerun without --resume to start over"
+            )
 
 
 def _at(tree, i, j):
@@ -313,22 +580,44 @@ def _analyse(n_modes, ms, hs, res: TrimResult) -> LinearEnvelope:
             if not ok[i, j]:
                 reasons[i][j] = _at(res, i, j).message()
                 continue
-            ss = StateSpace(A=A[i, j], B=B[i, j], C=C[i, j], D=D[i, j], x0=res.x[i, j],
-                            u0=res.u[i, j], fd_max_rel_diff=np.asarray(np.nan), states=names)
+            ss = StateSpace(
+                A=A[i, j],
+                B=B[i, j],
+                C=C[i, j],
+                D=D[i, j],
+                x0=res.x[i, j],
+                u0=res.u[i, j],
+                fd_max_rel_diff=np.asarray(np.nan),
+                states=names,
+            )
             P[i, j] = poles(ss)
             for p in ZERO_PAIRS:
                 z = transmission_zeros(ss, *p)
-                Z[_pair_key(p)][i, j, :z.size] = z
+                Z[_pair_key(p)][i, j, : z.size] = z
             for mode in classify_modes(ss):
-                Me[mode.name][i, j, :len(mode.eigenvalues)] = mode.eigenvalues
+                Me[mode.name][i, j, : len(mode.eigenvalues)] = mode.eigenvalues
                 Mf[mode.name][i, j] = mode.frequency
                 Md[mode.name][i, j] = mode.damping
-    return LinearEnvelope(machs=ms, altitudes=hs, trim=res, A=A, B=B, C=C, D=D, poles=P,
-                          zeros=Z, mode_eigenvalues=Me, mode_frequency=Mf, mode_damping=Md,
-                          reasons=tuple(tuple(r) for r in reasons), states=names)
+    return LinearEnvelope(
+        machs=ms,
+        altitudes=hs,
+        trim=res,
+        A=A,
+        B=B,
+        C=C,
+        D=D,
+        poles=P,
+        zeros=Z,
+        mode_eigenvalues=Me,
+        mode_frequency=Mf,
+        mode_damping=Md,
+        reasons=tuple(tuple(r) for r in reasons),
+        states=names,
+    )
 
 
 # --- files ------------------------------------------------------------------------------------
+
 
 def _unit(name):
     base = name[5:] if name.startswith("trim_") else name
@@ -358,8 +647,7 @@ def envelope_provenance(model, machs, altitudes, options=None, extra=None) -> di
     return prov
 
 
-def save_envelope(path, env: LinearEnvelope, provenance: dict | None = None,
-                  created=None) -> str:
+def save_envelope(path, env: LinearEnvelope, provenance: dict | None = None, created=None) -> str:
     """Write ``env`` to one ``.npz`` atomically (module docstring); returns the path.
 
     Each entry is a standard ``.npy`` (``np.load`` reads the file without jaxhsv);
@@ -373,20 +661,34 @@ def save_envelope(path, env: LinearEnvelope, provenance: dict | None = None,
     for k, a in arrays.items():
         a = np.ascontiguousarray(a)
         arrays[k] = a
-        fields[k] = {"dtype": np.lib.format.dtype_to_descr(a.dtype), "shape": list(a.shape),
-                     "sha256": dio.sha256_array(a), "unit": _unit(k)}
+        fields[k] = {
+            "dtype": np.lib.format.dtype_to_descr(a.dtype),
+            "shape": list(a.shape),
+            "sha256": dio.sha256_array(a),
+            "unit": _unit(k),
+        }
     header = {
-        "format": FORMAT, "format_version": FORMAT_VERSION, "grid": list(env.shape),
-        "n_points": int(env.converged.size), "n_converged": env.n_converged,
-        "n_modes": int(env.trim.n_modes), "states": list(env.states),
-        "inputs": list(env.inputs), "outputs": list(env.outputs),
-        "zero_pairs": [list(p) for p in ZERO_PAIRS], "modes": list(env.modes),
-        "failures": env.failures(), "fields": fields, "provenance": provenance or {},
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "grid": list(env.shape),
+        "n_points": int(env.converged.size),
+        "n_converged": env.n_converged,
+        "n_modes": int(env.trim.n_modes),
+        "states": list(env.states),
+        "inputs": list(env.inputs),
+        "outputs": list(env.outputs),
+        "zero_pairs": [list(p) for p in ZERO_PAIRS],
+        "modes": list(env.modes),
+        "failures": env.failures(),
+        "fields": fields,
+        "provenance": provenance or {},
         "created": created if created is not None else dio.utc_now(),
     }
     path = os.fspath(path)
-    with atomic_path(path, ".npz") as tmp, zipfile.ZipFile(
-            tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+    with (
+        atomic_path(path, ".npz") as tmp,
+        zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf,
+    ):
         for k, a in arrays.items():
             with zf.open(k + ".npy", "w", force_zip64=True) as f:
                 np.lib.format.write_array(f, a, allow_pickle=False)
@@ -401,13 +703,14 @@ def read_envelope_header(path) -> dict:
     """The JSON header of an envelope file (ValueError if it is not one; FileNotFoundError)."""
     try:
         with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
-            header = (json.loads(bytes(z[HEADER_KEY]).decode()) if HEADER_KEY in z.files
-                      else None)
+            header = json.loads(bytes(z[HEADER_KEY]).decode()) if HEADER_KEY in z.files else None
     except FileNotFoundError:
         raise
     except Exception as exc:  # not a zip (np.load: ValueError), BadZipFile, EOFError, OSError
-        raise ValueError(f"{path}: cannot read the envelope header ({type(exc).__name__}: "
-                         f"{exc}); the file is truncated, corrupted or not an envelope") from exc
+        raise ValueError(
+            f"{path}: cannot read the envelope header ({type(exc).__name__}: "
+            f"{exc}); the file is truncated, corrupted or not an envelope"
+        ) from exc
     if not isinstance(header, dict):
         raise ValueError(f"{path}: not a jaxhsv envelope file (no {HEADER_KEY} entry)")
     if header.get("format") != FORMAT:
@@ -435,11 +738,14 @@ def load_envelope(path) -> LinearEnvelope:
             try:
                 a = z[k]
             except Exception as exc:  # zipfile.BadZipFile (CRC), EOFError, ...
-                raise ValueError(f"{path}: field {k!r} cannot be read ({type(exc).__name__}: "
-                                 f"{exc}); the file is truncated or corrupted") from exc
+                raise ValueError(
+                    f"{path}: field {k!r} cannot be read ({type(exc).__name__}: "
+                    f"{exc}); the file is truncated or corrupted"
+                ) from exc
             if list(a.shape) != meta["shape"] or dio.sha256_array(a) != meta["sha256"]:
-                raise ValueError(f"{path}: field {k!r} fails its shape/SHA-256 check: the file "
-                                 "is corrupted")
+                raise ValueError(
+                    f"{path}: field {k!r} fails its shape/SHA-256 check: the file is corrupted"
+                )
             arrs[k] = a
     n_modes = int(header["n_modes"])
     res = TrimResult(**{n: arrs[f"trim_{n}"] for n in _TRIM_ARRAYS}, n_modes=n_modes)
@@ -452,14 +758,23 @@ def load_envelope(path) -> LinearEnvelope:
                 reasons[i][j] = _at(res, i, j).message()
     modes = header["modes"]
     return LinearEnvelope(
-        machs=ms, altitudes=hs, trim=res, A=arrs["A"], B=arrs["B"], C=arrs["C"], D=arrs["D"],
+        machs=ms,
+        altitudes=hs,
+        trim=res,
+        A=arrs["A"],
+        B=arrs["B"],
+        C=arrs["C"],
+        D=arrs["D"],
         poles=arrs["poles"],
         zeros={_pair_key(p): arrs[f"zeros_{p[0]}_{p[1]}"] for p in header["zero_pairs"]},
         mode_eigenvalues={m: arrs[f"mode_{m}_eigenvalues"] for m in modes},
         mode_frequency={m: arrs[f"mode_{m}_frequency"] for m in modes},
         mode_damping={m: arrs[f"mode_{m}_damping"] for m in modes},
-        reasons=tuple(tuple(r) for r in reasons), states=tuple(header["states"]),
-        inputs=tuple(header["inputs"]), outputs=tuple(header["outputs"]))
+        reasons=tuple(tuple(r) for r in reasons),
+        states=tuple(header["states"]),
+        inputs=tuple(header["inputs"]),
+        outputs=tuple(header["outputs"]),
+    )
 
 
 def save_envelope_mat(path, env: LinearEnvelope, provenance: dict | None = None) -> str:
@@ -484,18 +799,27 @@ def save_envelope_mat(path, env: LinearEnvelope, provenance: dict | None = None)
     mats = {k: np.moveaxis(getattr(env, k), (2, 3), (0, 1)) for k in ("A", "B", "C", "D")}
     t = env.trim
     data = {
-        "mach": env.machs, "altitude_ft": env.altitudes,
+        "mach": env.machs,
+        "altitude_ft": env.altitudes,
         **mats,
-        "converged": env.converged, "alpha_rad": np.asarray(t.alpha),
-        "delta_e_rad": np.asarray(t.delta_e), "phi": np.asarray(t.phi),
-        "eta": np.asarray(t.eta), "result": np.asarray(t.result),
-        "velocity_fps": np.asarray(t.V), "poles": env.poles,
+        "converged": env.converged,
+        "alpha_rad": np.asarray(t.alpha),
+        "delta_e_rad": np.asarray(t.delta_e),
+        "phi": np.asarray(t.phi),
+        "eta": np.asarray(t.eta),
+        "result": np.asarray(t.result),
+        "velocity_fps": np.asarray(t.V),
+        "poles": env.poles,
         **{f"zeros_{i}_{o}": env.zeros[_pair_key((i, o))] for i, o in ZERO_PAIRS},
-        "short_period_pole": env.short_period_pole, "phugoid_real": env.phugoid_real,
-        "state_names": cell(env.states), "input_names": cell(env.inputs),
+        "short_period_pole": env.short_period_pole,
+        "phugoid_real": env.phugoid_real,
+        "state_names": cell(env.states),
+        "input_names": cell(env.inputs),
         "output_names": cell(env.outputs),
-        "header_json": json.dumps({"format": FORMAT + "-mat", "failures": env.failures(),
-                                   "provenance": provenance or {}}, sort_keys=True),
+        "header_json": json.dumps(
+            {"format": FORMAT + "-mat", "failures": env.failures(), "provenance": provenance or {}},
+            sort_keys=True,
+        ),
     }
     path = os.fspath(path)
     with atomic_path(path, ".mat") as tmp, open(tmp, "wb") as f:

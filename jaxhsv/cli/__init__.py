@@ -40,6 +40,11 @@ def _configure_jax():
             # Every program, however small: a CLI call runs dozens of small ones (the trim's
             # update step, eager array ops) whose compiles add up to a second (issue 10).
             jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+            # The model's kernel as a serialised program beside it: a warm call loads it
+            # instead of tracing and lowering the model again (jaxhsv._aot, issue 10).
+            from jaxhsv import _aot
+
+            _aot.enable(os.path.join(cache, "exported"))
         except OSError:
             pass
 
@@ -65,6 +70,8 @@ def main(argv=None) -> int:
     _configure_jax()
     parser = build_parser()
     args = parser.parse_args(argv)
+    # The raw arguments, for sub-commands that start copies of themselves (--local-processes).
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -2,6 +2,7 @@
 
 import json
 import os
+import sys
 
 from ._common import add_vehicle_arg, print_json
 
@@ -15,9 +16,10 @@ def add_parser(subparsers):
         help="generate an aerodynamic database over a sampling design (paper Table 1)",
         description=(
             "Evaluate a model over a sampling design in fixed-size chunks (jit + vmap, sharded "
-            "over all JAX devices), writing each chunk to OUT.partial/ as it finishes; --resume "
-            "continues an interrupted run. The result is a .npz with a JSON header "
-            "(docs/data.md)."
+            "over this process's JAX devices), writing each chunk to OUT.partial/ as it "
+            "finishes; --resume continues an interrupted run. Several processes or hosts share "
+            "the chunks with --local-processes N or --coordinator/--num-processes/--process-id "
+            "(jax.distributed). The result is a .npz with a JSON header (docs/data.md)."
         ),
     )
     src = p.add_mutually_exclusive_group(required=True)
@@ -54,6 +56,9 @@ def add_parser(subparsers):
     p.add_argument("--float32", action="store_true", help="compute in float32")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
+    from .._distributed import add_arguments
+
+    add_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -87,9 +92,21 @@ def make_model(name, vehicle="calibrated"):
 
 
 def run(args):
+    from .. import _distributed as dist
+
+    dist.check_arguments(args)
+    try:
+        return _run(args, dist)
+    except dist.DistributedError as exc:  # a process died/hung/failed: one line, exit 1
+        print(f"jaxhsv database: error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _run(args, dist):
     import numpy as np
 
     from ..data import Design, generate_to_file, table1
+    from ..data.generate import _chunk_bounds, partial_dir
 
     if args.samples is not None and args.samples < 1:
         raise ValueError(f"--samples={args.samples} must be >= 1")
@@ -117,6 +134,23 @@ def run(args):
         design = design.replace(seed=args.seed)
     if design.method != "grid" and args.samples is None:
         raise ValueError(f"--samples is required for a {design.method!r} design")
+    if args.local_processes is not None:
+        model = make_model(args.model, args.vehicle)
+        del model  # built here only to check the model options before any process starts
+        _check_out(args.out)
+        argv = dist.strip_option(args.argv, "--local-processes")
+        if "--quiet" not in argv:
+            argv = [*argv, "--quiet"]  # the launcher shows the progress
+        n_chunks = len(_chunk_bounds(design.size(args.samples), args.chunk_size))
+        return dist.launch_local(
+            "database",
+            argv,
+            args.local_processes,
+            pdir=partial_dir(args.out),
+            progress=dist.chunk_progress(partial_dir(args.out), n_chunks, quiet=args.quiet),
+            quiet=args.quiet,
+        )
+    group = dist.group_from_arguments(args)  # before any JAX computation
     model = make_model(args.model, args.vehicle)
     rep = generate_to_file(
         model,
@@ -127,7 +161,15 @@ def run(args):
         chunk_size=args.chunk_size,
         dtype=np.float32 if args.float32 else None,
         progress=not args.quiet,
+        group=group,
     )
+    if not group.is_main:  # process 0 reports the run
+        print(
+            f"process {group.process_id} of {group.num_processes}: {rep.chunks_computed} "
+            f"chunks computed, {rep.chunks_skipped} resumed",
+            file=sys.stderr,
+        )
+        return 0
     summary = {
         "out": rep.path,
         "model": args.model,
@@ -143,6 +185,7 @@ def run(args):
         "run_s": rep.run_s,
         "samples_per_s": rep.samples_per_s,
         "n_devices": rep.n_devices,
+        "n_processes": group.num_processes,
         "design": design.to_dict(),
     }
     if args.json:
@@ -156,3 +199,11 @@ def run(args):
         )
         print("design:", json.dumps(design.to_dict()))
     return 0
+
+
+def _check_out(path):
+    if os.path.isdir(path):
+        raise ValueError(f"--out {path}: is a directory; give a file name")
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
+        raise ValueError(f"--out {path}: cannot write in {parent}")

@@ -7,13 +7,19 @@ assembles the final file, identical (array for array, header apart from ``create
 uninterrupted run.
 
 Chunks: every chunk has the same size (the last is padded by repeating its last point and
-trimmed after), so there is exactly one compilation. Each chunk is split across all of
-``jax.devices()`` with a ``NamedSharding`` over a 1-D mesh (the compiled size is the chunk size
-rounded up so that every device's shard is a multiple of 8 samples, padded the same way; chunk boundaries and files
-do not depend on the device count, so a run can be resumed on a machine with other devices), so
-several GPUs -- or hosts, with ``jax.distributed`` -- are used without code changes. Per-sample computations are independent, so the result does not depend on
-the number of devices (tested bit for bit with 4 forced host devices, including a chunk size
-that is not a multiple of the device count).
+trimmed after), so there is exactly one compilation. Each chunk is split across this process's
+devices (``jax.local_devices()``) with a ``NamedSharding`` over a 1-D mesh (the compiled size
+is the chunk size rounded up so that every device's shard is a multiple of 8 samples, padded the
+same way; chunk boundaries and files do not depend on the device count, so a run can be resumed
+on a machine with other devices), so several GPUs of one host are used without code changes.
+Per-sample computations are independent, so the result does not depend on the number of devices
+(tested bit for bit with 4 forced host devices, including a chunk size that is not a multiple of
+the device count).
+
+Several processes or hosts (``group=``, ``jaxhsv._distributed``): process I of N computes the
+chunks k with k % N == I on its local devices and writes them to the shared ``OUT.partial``;
+process 0 assembles the one file when every process has finished. The chunks, and so the file,
+are the same whatever the number of processes (tested).
 
 Per-sample outputs: the inputs (``V, Ma, h, alpha, Q, delta_e, phi, eta1..3, eta_dot1..3``),
 ``L, D, T, M, N1..N{n_modes}``, ``qbar``, ``regime`` and the coefficients
@@ -264,7 +270,9 @@ class _Runner:
         import jax
         from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 
-        self.devices = jax.devices()
+        # Local devices only: under jax.distributed, jax.devices() also lists the other
+        # processes' devices, which this process cannot address.
+        self.devices = jax.local_devices()
         nd = len(self.devices)
         # Each device's shard is padded to a multiple of _LANES: XLA:CPU evaluates a remainder
         # that does not fill a SIMD vector with scalar code whose last-ulp rounding can differ
@@ -437,6 +445,7 @@ def generate_to_file(
     progress: bool = True,
     callback: Callable[[int, int], None] | None = None,
     keep_partial: bool = False,
+    group=None,
 ) -> GenerationReport:
     """Generate a database straight to disk, chunk by chunk, resumable.
 
@@ -454,85 +463,151 @@ def generate_to_file(
         callback: called as ``callback(chunk_index, n_chunks)`` after each computed chunk is
             safely on disk (for monitoring; raising in it interrupts the run cleanly).
         keep_partial: keep the sidecar folder after success.
+        group: a ``jaxhsv._distributed.ProcessGroup`` to share the chunks between processes
+            (every process calls this with the same arguments; ``OUT.partial`` on a file
+            system they all see); default: this process alone.
 
     Returns:
-        ``GenerationReport``.
+        ``GenerationReport`` (on process 0 the whole run's counts; on the others ``path`` is
+        None and the counts are their own share).
 
     Raises:
         ValueError: bad arguments, or ``resume`` against a different design/model/size.
+        jaxhsv._distributed.DistributedError: another process failed, died or hung.
     """
+    from .. import _distributed as dist
+
+    group = dist.ProcessGroup() if group is None else group
     out = os.fspath(out)
     N, dt, (S, c, zT), runner = _setup(model, design, n, chunk_size, dtype, S, c_ref, z_T)
     prov = provenance(model, design, N, dt, S, c, zT)
     fields = output_fields(model)
+    bounds = _chunk_bounds(N, int(chunk_size))
     manifest = {
         "format": "jaxhsv-database-partial",
         "fingerprint": dio.fingerprint(prov),
         "n_samples": N,
         "chunk_size": int(chunk_size),
+        "n_chunks": len(bounds),
         "fields": list(fields),
         "design": design.to_dict(),
         "model_class": prov["model_class"],
     }
     pdir = partial_dir(out)
     mpath = os.path.join(pdir, "manifest.json")
-    if resume and os.path.exists(mpath):
-        with open(mpath) as f:
-            old = json.load(f)
-        _check_resume(old, manifest, out)
-    elif resume and not os.path.exists(pdir) and os.path.exists(out):
-        hdr = dio.read_header(out)
-        if dio.fingerprint(hdr.get("provenance", {})) == manifest["fingerprint"]:
-            return GenerationReport(out, N, -1, 0, 0, 0, 0.0, 0.0, 0.0, len(runner.devices))
-        raise ValueError(
-            f"refusing to resume: {out} exists and was made with a different design/model; "
-            "remove it or choose another --out"
+    plan = None
+    if group.is_main:
+        plan = "run"
+        if resume and os.path.exists(mpath):
+            with open(mpath) as f:
+                old = json.load(f)
+            _check_resume(old, manifest, out)
+        elif resume and not os.path.exists(pdir) and os.path.exists(out):
+            hdr = dio.read_header(out)
+            if dio.fingerprint(hdr.get("provenance", {})) != manifest["fingerprint"]:
+                raise ValueError(
+                    f"refusing to resume: {out} exists and was made with a different "
+                    "design/model; remove it or choose another --out"
+                )
+            plan = "finished"
+        else:
+            dist.clean_partial(pdir)
+            os.makedirs(pdir, exist_ok=True)
+            dio.atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
+        if plan == "run":
+            dist.clean_partial(
+                pdir,
+                keep=("manifest.json",)
+                + tuple(os.path.basename(f) for f in glob.glob(os.path.join(pdir, "chunk_*.npz"))),
+            )
+    run_id = dist.new_run_id(group)
+    plan = group.broadcast(f"{run_id}/plan", plan)
+    if plan == "finished":
+        group.disconnect()
+        return GenerationReport(
+            out if group.is_main else None, N, -1, 0, 0, 0, 0.0, 0.0, 0.0, len(runner.devices)
         )
-    else:
-        if os.path.isdir(pdir):
-            for f in glob.glob(os.path.join(pdir, "chunk_*.npz")) + [mpath]:
-                if os.path.exists(f):
-                    os.unlink(f)
-        os.makedirs(pdir, exist_ok=True)
-        dio.atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
+    if not group.is_main:
+        with open(mpath) as f:  # the same job on every process, or none
+            _check_resume(json.load(f), manifest, out)
 
-    for f in glob.glob(os.path.join(pdir, ".tmp-*")):  # left by a killed write
-        os.unlink(f)
-    bounds = _chunk_bounds(N, int(chunk_size))
-    bar = _Progress(N, quiet=not progress)
+    # The bar counts this process's share (process 0's only, under several processes).
+    share = sum(b - a for i, (a, b) in enumerate(bounds) if group.owns(i))
+    bar = _Progress(share, quiet=not (progress and group.is_main))
     n_skip = n_comp = n_bad = n_comp_samples = 0
     t0 = time.perf_counter()
     done = 0
-    for i, (start, stop) in enumerate(bounds):
-        cpath = os.path.join(pdir, f"chunk_{i:06d}.npz")
-        if resume and os.path.exists(cpath):
-            try:
-                db = dio.load_database(cpath)
-                if (
-                    db.n_samples == stop - start
-                    and db.provenance.get("fingerprint") == manifest["fingerprint"]
-                ):
-                    n_skip += 1
-                    n_bad += _n_invalid(db.arrays)
-                    done += stop - start
-                    bar.update(done, 0)
-                    continue
-            except dio.DatabaseError:
-                pass  # corrupted or truncated chunk: recompute it
-        arrs = runner(design.points(N, start, stop))
-        n_bad += _n_invalid(arrs)
-        dio.save_database(
-            cpath,
-            {k: arrs[k] for k in fields},
-            provenance={"fingerprint": manifest["fingerprint"], "chunk": i, "start": start},
-            created="",
+    with dist.Marker(pdir, group, run_id) as marker:
+        for i, (start, stop) in enumerate(bounds):
+            if not group.owns(i):
+                continue
+            cpath = os.path.join(pdir, f"chunk_{i:06d}.npz")
+            if resume and os.path.exists(cpath):
+                try:
+                    db = dio.load_database(cpath)
+                    if (
+                        db.n_samples == stop - start
+                        and db.provenance.get("fingerprint") == manifest["fingerprint"]
+                    ):
+                        n_skip += 1
+                        n_bad += _n_invalid(db.arrays)
+                        done += stop - start
+                        bar.update(done, 0)
+                        continue
+                except dio.DatabaseError:
+                    pass  # corrupted or truncated chunk: recompute it
+            arrs = runner(design.points(N, start, stop))
+            n_bad += _n_invalid(arrs)
+            dio.save_database(
+                cpath,
+                {k: arrs[k] for k in fields},
+                provenance={"fingerprint": manifest["fingerprint"], "chunk": i, "start": start},
+                created="",
+            )
+            n_comp += 1
+            n_comp_samples += stop - start
+            done += stop - start
+            bar.update(done, stop - start)
+            marker.stats = {
+                "computed": n_comp,
+                "skipped": n_skip,
+                "n_invalid": n_bad,
+                "samples_computed": n_comp_samples,
+                "n_devices": len(runner.devices),
+            }
+            if callback is not None:
+                callback(i, len(bounds))
+        marker.stats = {
+            "computed": n_comp,
+            "skipped": n_skip,
+            "n_invalid": n_bad,
+            "samples_computed": n_comp_samples,
+            "n_devices": len(runner.devices),
+        }
+        # Leave jax.distributed before the marker says done: once it does, process 0 may
+        # finish and take the coordination service with it.
+        group.disconnect()
+    if not group.is_main:
+        run_s = time.perf_counter() - t0 - runner.compile_s
+        return GenerationReport(
+            None,
+            N,
+            n_bad,
+            len(bounds),
+            n_comp,
+            n_skip,
+            runner.compile_s,
+            run_s,
+            n_comp_samples / run_s if run_s > 0 else float("nan"),
+            len(runner.devices),
         )
-        n_comp += 1
-        n_comp_samples += stop - start
-        done += stop - start
-        bar.update(done, stop - start)
-        if callback is not None:
-            callback(i, len(bounds))
+    n_dev = len(runner.devices)
+    if group.distributed:
+        stats = [m["stats"] for m in dist.wait_for_all(pdir, group, run_id)]
+        n_comp, n_skip, n_bad, n_comp_samples, n_dev = (
+            sum(st[k] for st in stats)
+            for k in ("computed", "skipped", "n_invalid", "samples_computed", "n_devices")
+        )
     _assemble(out, pdir, bounds, fields, N, prov)
     if not keep_partial:
         shutil.rmtree(pdir, ignore_errors=True)
@@ -547,7 +622,7 @@ def generate_to_file(
         compile_s=runner.compile_s,
         run_s=run_s,
         samples_per_s=n_comp_samples / run_s if run_s > 0 else float("nan"),
-        n_devices=len(runner.devices),
+        n_devices=n_dev,
     )
 
 

@@ -1,0 +1,287 @@
+"""Multi-process generation on jax.distributed (issue 12 item 2): several local processes give
+the arrays of one process; a SIGKILLed worker makes the run fail with one line within a bounded
+time, and --resume then gives the same arrays again; chunked envelopes equal one call.
+
+Cheap models (Parker's COM) where the point is the plumbing; the physics-model envelope under
+two processes is in the slow part. Every process is a real `python -m jaxhsv` (jax.distributed
+must be initialised before JAX computes anything, so not inside pytest's process).
+"""
+
+import glob
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from jaxhsv import _distributed as dist
+from jaxhsv.analysis import linearize_envelope, linearize_envelope_chunked
+from jaxhsv.models.registry import get_model
+
+
+DB = ["database", "--preset", "table1", "--model", "parker-com", "--quiet", "--json"]
+ENV = [
+    "envelope",
+    "--model",
+    "parker-com",
+    "--mach",
+    "6",
+    "9",
+    "--altitude-ft",
+    "75000",
+    "100000",
+    "--json",
+]  # Mach 6 at 100,000 ft does not trim: a failure in the grid
+BOUND_S = 60.0  # a failing run must end within this (it ends in a few seconds; CI margin)
+
+
+def _jaxhsv(args, **kw):
+    return subprocess.run(
+        [sys.executable, "-m", "jaxhsv", *args], capture_output=True, text=True, timeout=600, **kw
+    )
+
+
+def _arrays(path):
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files if k != "__header__"}
+
+
+def _assert_same_arrays(a, b):
+    a, b = _arrays(a), _arrays(b)
+    assert sorted(a) == sorted(b)
+    for k in a:
+        assert a[k].dtype == b[k].dtype and np.array_equal(a[k], b[k], equal_nan=True), k
+
+
+def _one_error_line(stderr, command):
+    """The launcher's / process 0's failure: no traceback, and the last line is the error."""
+    assert "Traceback" not in stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith(f"jaxhsv {command}: error: "), stderr
+    return last
+
+
+# --- fast: the plumbing on Parker's COM --------------------------------------------------------
+
+
+def test_database_two_local_processes_equal_one(tmp_path):
+    one, two = tmp_path / "one.npz", tmp_path / "two.npz"
+    args = [*DB, "--samples", "2000", "--chunk-size", "256"]  # 8 chunks, the last one short
+    r1 = _jaxhsv([*args, "--out", str(one)])
+    r2 = _jaxhsv([*args, "--out", str(two), "--local-processes", "2"])
+    assert r1.returncode == 0 and r2.returncode == 0, r2.stderr
+    _assert_same_arrays(one, two)
+    s1, s2 = json.loads(r1.stdout), json.loads(r2.stdout)
+    assert (s1["n_processes"], s2["n_processes"]) == (1, 2)
+    assert s2["chunks"] == {"total": 8, "computed": 8, "resumed": 0}
+    assert s2["n_devices"] == 2  # one CPU device in each process, not both in each
+    assert sorted(os.listdir(tmp_path)) == ["one.npz", "two.npz"]  # no OUT.partial left
+
+
+def test_envelope_two_local_processes_equal_one(tmp_path):
+    one, two = tmp_path / "one.npz", tmp_path / "two.npz"
+    args = [*ENV, "--grid", "4", "5", "--chunk-altitudes", "2"]  # 3 chunks, the last padded
+    r1 = _jaxhsv([*args, "--out", str(one)])
+    r2 = _jaxhsv([*args, "--out", str(two), "--local-processes", "2"])
+    assert r1.returncode == 0 and r2.returncode == 0, r2.stderr
+    _assert_same_arrays(one, two)
+    s1, s2 = json.loads(r1.stdout), json.loads(r2.stdout)
+    assert s1["failures"] and s1["n_converged"] < s1["n_points"]  # the failure path is covered
+    s1.pop("file"), s2.pop("file")
+    assert s1 == s2
+    assert sorted(os.listdir(tmp_path)) == ["one.npz", "two.npz"]
+
+
+def test_chunked_envelope_equals_one_call_bit_for_bit(tmp_path):
+    # Chunks are altitude columns, so the continuation in Mach (which runs up each column)
+    # is the same as in the whole grid: bit-identical, failures and their reasons included.
+    m = get_model("parker-com")
+    ms, hs = np.linspace(6.0, 9.0, 6), np.linspace(75000.0, 100000.0, 5)
+    whole = linearize_envelope(m, ms, hs)
+    assert 0 < whole.n_converged < whole.converged.size
+    for k in (1, 2):
+        env = linearize_envelope_chunked(
+            m, ms, hs, partial_dir=tmp_path / f"p{k}", chunk_altitudes=k
+        )
+        a, b = whole.arrays(), env.arrays()
+        for name in a:
+            assert np.array_equal(a[name], b[name], equal_nan=True), (k, name)
+        assert env.reasons == whole.reasons
+    assert sorted(os.listdir(tmp_path / "p1")) == [f"chunk_{i:06d}.npz" for i in range(5)] + [
+        "manifest.json"
+    ]
+
+
+def test_chunked_envelope_resume_refuses_another_job(tmp_path):
+    m = get_model("parker-com")
+    linearize_envelope_chunked(
+        m, [7.0, 8.0], [80000.0, 85000.0], partial_dir=tmp_path, chunk_altitudes=1
+    )
+    with pytest.raises(ValueError, match="refusing to resume .* chunking"):
+        linearize_envelope_chunked(
+            m, [7.0, 8.0], [80000.0, 85000.0], partial_dir=tmp_path, chunk_altitudes=2, resume=True
+        )
+    with pytest.raises(ValueError, match="refusing to resume .* model, grid values or options"):
+        linearize_envelope_chunked(
+            m, [7.0, 8.5], [80000.0, 85000.0], partial_dir=tmp_path, chunk_altitudes=1, resume=True
+        )
+
+
+def _kill_worker_mid_run(cmd, pdir, n_chunks, min_chunks):
+    """Start ``cmd``; once ``min_chunks`` chunk files exist (fewer than all), SIGKILL process 1
+    (its pid from its marker file). Returns (completed process, seconds from kill to exit,
+    chunks on disk at the kill)."""
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    marker = dist.marker_path(pdir, 1)
+    t_end = time.monotonic() + 300
+    while time.monotonic() < t_end and p.poll() is None:
+        k = len(glob.glob(os.path.join(pdir, "chunk_*.npz")))
+        if k >= min_chunks and os.path.exists(marker):
+            break
+        time.sleep(0.005)
+    assert p.poll() is None, "the run ended before the worker could be killed"
+    with open(marker) as f:
+        pid = json.load(f)["pid"]
+    at_kill = len(glob.glob(os.path.join(pdir, "chunk_*.npz")))
+    os.kill(pid, signal.SIGKILL)
+    t0 = time.monotonic()
+    out, err = p.communicate(timeout=BOUND_S)
+    return (
+        subprocess.CompletedProcess(cmd, p.returncode, out, err),
+        time.monotonic() - t0,
+        (at_kill),
+    )
+
+
+def test_database_sigkill_worker_fails_fast_then_resume_gives_same_arrays(tmp_path):
+    ref, out = tmp_path / "ref.npz", tmp_path / "db.npz"
+    args = [*DB, "--samples", "60000", "--chunk-size", "256"]  # 235 chunks: time to kill one
+    assert _jaxhsv([*args, "--out", str(ref)]).returncode == 0
+    cmd = [sys.executable, "-m", "jaxhsv", *args, "--out", str(out), "--local-processes", "2"]
+    r, dt, at_kill = _kill_worker_mid_run(cmd, str(out) + ".partial", 235, 6)
+    assert r.returncode == 1
+    line = _one_error_line(r.stderr, "database")
+    assert "process 1 of 2 was killed by SIGKILL" in line and "--resume" in line
+    assert dt < BOUND_S
+    assert not out.exists()
+    left = len(glob.glob(str(out) + ".partial/chunk_*.npz"))
+    assert at_kill <= left < 235
+    r = _jaxhsv([*args, "--out", str(out), "--local-processes", "2", "--resume"])
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["chunks"]["resumed"] >= at_kill and s["chunks"]["total"] == 235
+    _assert_same_arrays(ref, out)
+
+
+def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
+    # Processes started by hand (as srun/ssh would): process 0 must notice that process 1
+    # stopped (its marker no longer changes) and exit 1 with one line, not hang.
+    out = tmp_path / "db.npz"
+    port = dist.free_port()
+    args = [
+        *DB,
+        "--samples",
+        "60000",
+        "--chunk-size",
+        "256",
+        "--out",
+        str(out),
+        "--coordinator",
+        f"127.0.0.1:{port}",
+        "--num-processes",
+        "2",
+        "--heartbeat-timeout",
+        "3",
+    ]
+    env = dict(os.environ, JAX_COORDINATOR_BIND_ADDRESS=f"127.0.0.1:{port}")
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "jaxhsv", *args, "--process-id", "1"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
+    try:
+        main = subprocess.Popen(
+            [sys.executable, "-m", "jaxhsv", *args, "--process-id", "0"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        pdir = str(out) + ".partial"
+        t_end = time.monotonic() + 300
+        while time.monotonic() < t_end and main.poll() is None:
+            if os.path.exists(dist.marker_path(pdir, 1)) and glob.glob(pdir + "/chunk_*"):
+                break
+            time.sleep(0.005)
+        worker.kill()
+        t0 = time.monotonic()
+        _, err = main.communicate(timeout=BOUND_S)
+        dt = time.monotonic() - t0
+    finally:
+        worker.kill()
+        worker.wait()
+    assert main.returncode == 1, err
+    line = _one_error_line(err, "database")
+    assert "process 1 of 2 stopped" in line and "for 3 s" in line and "--resume" in line
+    assert 3.0 <= dt < 3.0 + 20.0
+    assert not out.exists()
+
+
+# --- slow: envelope kill/resume, and the physics model under two processes -------------------
+
+
+@pytest.mark.slow
+def test_envelope_sigkill_worker_then_resume_gives_same_arrays(tmp_path):
+    ref, out = tmp_path / "ref.npz", tmp_path / "env.npz"
+    args = [*ENV, "--grid", "4", "40", "--chunk-altitudes", "1"]  # 40 chunks
+    assert _jaxhsv([*args, "--out", str(ref)]).returncode == 0
+    cmd = [sys.executable, "-m", "jaxhsv", *args, "--out", str(out), "--local-processes", "2"]
+    r, dt, at_kill = _kill_worker_mid_run(cmd, str(out) + ".partial", 40, 4)
+    assert r.returncode == 1
+    line = _one_error_line(r.stderr, "envelope")
+    assert "process 1 of 2 was killed by SIGKILL" in line
+    assert dt < BOUND_S and not out.exists()
+    r = _jaxhsv([*args, "--out", str(out), "--local-processes", "2", "--resume"])
+    assert r.returncode == 0, r.stderr
+    _assert_same_arrays(ref, out)
+
+
+@pytest.mark.slow
+def test_fpm_envelope_two_local_processes_equal_one_and_jaxhsv_trim(tmp_path):
+    one, two = tmp_path / "one.npz", tmp_path / "two.npz"
+    args = [
+        "envelope",
+        "--model",
+        "fpm",
+        "--mach",
+        "7.5",
+        "8",
+        "--altitude-ft",
+        "80000",
+        "85000",
+        "--grid",
+        "2",
+        "2",
+        "--json",
+    ]
+    r1 = _jaxhsv([*args, "--out", str(one)])
+    r2 = _jaxhsv([*args, "--out", str(two), "--local-processes", "2", "--chunk-altitudes", "1"])
+    assert r1.returncode == 0 and r2.returncode == 0, r2.stderr
+    _assert_same_arrays(one, two)  # one chunk (today's single call) vs two, one per process
+    t = json.loads(
+        _jaxhsv(
+            ["trim", "--model", "fpm", "--mach", "8", "--altitude-ft", "85000", "--json"]
+        ).stdout
+    )
+    (p,) = [
+        q
+        for q in json.loads(r2.stdout)["points"]
+        if (q["mach"], q["altitude_ft"]) == (8.0, 85000.0)
+    ]
+    for k in ("alpha_deg", "delta_e_deg", "phi", "velocity_fps"):
+        assert p[k] == pytest.approx(t[k], rel=1e-10, abs=1e-13), k
