@@ -17,8 +17,8 @@ from jaxhsv.cli import main
 from jaxhsv.report._markdown import AGREES, CALIBRATED, DIFFERS, html_problems
 
 
-SECTIONS = ["vehicle", "structure", "aero", "fit", "trim", "stability", "com_extended", "parker",
-            "misprints"]
+SECTIONS = ["vehicle", "structure", "aero", "fit", "trim", "stability", "com_extended", "flex",
+            "parker", "misprints"]
 
 
 # One report build per run: with pytest-xdist (--dist loadgroup) the whole module runs on one

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import _paper
 from ._com_fit import step_com_extended
+from ._flex import step_flex
 from ._markdown import AGREES, CALIBRATED, DIFFERS, Report, fmt_range, fmt_roots, html_problems
 
 
@@ -760,10 +761,12 @@ STEPS = [
     ("trim", step_trim),
     ("stability", step_stability),
     ("com_extended", step_com_extended),
+    ("flex", step_flex),
     ("parker", step_parker),
     ("misprints", step_misprints),
 ]
-RUN_ORDER = ("vehicle", "structure", "fit", "trim", "aero", "stability", "parker", "misprints")
+RUN_ORDER = ("vehicle", "structure", "fit", "trim", "aero", "stability", "flex", "parker",
+             "misprints")
 RUN_ORDER += ("com_extended",)  # issue 11 item 5: after trim (reads the FPM trim)
 
 
