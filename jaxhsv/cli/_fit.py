@@ -59,7 +59,7 @@ def add_parser(subparsers):
 
 def summary(cs) -> dict:
     """Per-force ``r2``, ``rmse``, ``max_error``, ``fitting_error`` (training), held-out stats,
-    exclusions and coefficients by term name."""
+    exclusions, the trim anchor's residual (``--trim-anchor``) and coefficients by term name."""
     out = {}
     for f, coeffs in cs.as_dict().items():
         st = cs.stats.get(f, {})
@@ -74,6 +74,7 @@ def summary(cs) -> dict:
             "test": st.get("test"),
             "optax": st.get("optax"),
             "lstsq_rel_diff": st.get("lstsq_rel_diff"),
+            "anchor": st.get("anchor"),
             "coefficients": coeffs,
         }
     return out

@@ -1,7 +1,9 @@
 """Least-squares fitting of the control-oriented curve fits (paper eq. 30) and goodness of fit.
 
 See docs/data.md. ``fit`` (optax or exact), ``goodness_of_fit``, the term libraries
-(``PAPER_TERMS``, ``parse_term``, ``design_matrix``) and ``compare`` (fitted vs paper).
+(``PAPER_TERMS``, ``EXTENDED_TERMS``, ``term_set``, ``parse_term``, ``design_matrix``),
+``compare`` (fitted vs paper) and ``consistency`` (trim anchors for ``fit(anchors=...)``;
+trims and poles of several models side by side; issue 11).
 """
 
 from ..models.com import CoefficientSet as CoefficientSet
