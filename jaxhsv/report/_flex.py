@@ -81,7 +81,9 @@ def deflection_blocks(study):
             [
                 f"{c['R']:g}",
                 f"{c['P']:g}",
-                c["objective"].replace("_", " "),
+                {"max_dtau1": "most negative Δτ1", "fit_both": "fit both"}.get(
+                    c["objective"], c["objective"]
+                ),
                 f"{c['static_dtau_deg'][0]:+.4f}",
                 f"{c['static_dtau_deg'][1]:+.4f}",
                 f"{c['mass_max_over_min']:.2f}",
@@ -322,7 +324,7 @@ def figure6_blocks(f6, own_dtau1_deg=None):
         "T/ṁ [ft/s]",
         "M3",
         "Ve [ft/s]",
-        "T0,4/T0*",
+        "T0,4/T0⋆",
         "p0,e/p0,∞",
     ]
     if "nozzle_quoted" in f6:
@@ -414,7 +416,7 @@ def figure6_text(f6, own_dtau1_deg=None):
         f"in all, so the combustor is entered more slowly (M3 = {at('M3', '.2f')}); the overall "
         f"total-pressure recovery still rises (p0,e/p0,∞ = {at('p0_recovery_total', '.4f')}: "
         "heat added at lower Mach loses less than the stronger shocks cost),"
-        f" and thermal choking is never near (T0,4/T0* ≤ "
+        f" and thermal choking is never near (T0,4/T0⋆ ≤ "
         f"{max(g['T0_ratio_to_choking']):.2f} on the sweep). **Nozzle**: but the short internal "
         f"nozzle (A_n = {cond['A_n']:g}) turns little of that pressure into velocity: the exit "
         f"velocity falls (Ve = {at('V_e', '.0f')} ft/s, all below V∞ = {V_inf:.0f} ft/s), so "

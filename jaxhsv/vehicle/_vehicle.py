@@ -487,9 +487,12 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
           against Table 7's 0.5758, 7.9968, 0.51914 (errors +0.003 %, +0.003 %, -0.0001 %),
           with m 319.59 slug/ft, x_cg 59.200 ft, z_cg 1.0005 ft, c_e 16.241 ft, x_hinge
           84.368 ft, eta_c 0.6593, T_wall 1743.0 degR;
-        - NOT reached: eta = (0.3765, -0.0999, 0.0174) against Table 7's (-0.15266, -0.013716,
-          -0.0019934); Delta tau_1, Delta tau_2 at the Table 7 eta are +0.062, -0.046 deg
-          against -2.3835, +0.7047 deg (docs/structure.md, docs/analysis.md).
+        - NOT reached: eta = (0.3765, -0.0999, 0.0174), i.e. (-0.0873, +0.0232, -0.0040) in the
+          paper's normalisation (hypothesis B, `jaxhsv.structure.eta_to_paper`), against Table
+          7's (-0.15266, -0.013716, -0.0019934); the physical deflections at this trim are
+          Delta tau_1 = -0.086, Delta tau_2 = +0.199 deg against the paper's -2.3835, +0.7047 deg.
+          No plausible beam with eq. 27 held reaches them (best |Delta tau_1| 0.46 deg, with the
+          trim moved): scripts/calibrate_deflections.py, docs/structure.md "reachable set".
     """
     from ..structure import calibrated_beam
 
