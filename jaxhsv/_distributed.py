@@ -461,6 +461,8 @@ def launch_local(
             if progress is not None:
                 progress()
             time.sleep(0.1)
+        if progress is not None and not quiet:
+            sys.stderr.write("\n")  # end the progress line before the message
         time.sleep(0.5)  # let a cascade (jax aborting the peers of a dead process) settle
         codes = [p.poll() for p in procs]
         failed = [(i, c) for i, c in enumerate(codes) if c not in (None, 0)]

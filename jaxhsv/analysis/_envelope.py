@@ -420,9 +420,14 @@ def linearize_envelope_chunked(
     A chunk is every Mach value at ``chunk_altitudes`` consecutive altitudes, so the
     continuation in Mach of ``trim_envelope`` (each point warm-started from the same altitude
     one Mach row down) runs inside a chunk exactly as in the whole grid: every point gets the
-    same solver path, and the assembled arrays equal one ``linearize_envelope`` call (tested
-    bit for bit on Parker's COM with failing points). The last chunk is padded by repeating its
-    last altitude (one compilation for all chunks) and trimmed after.
+    same solver path, and the assembled arrays equal one ``linearize_envelope`` call: bit for
+    bit on Parker's COM with failing points (tested); on the physics-based model the trims are
+    bit-identical and a few entries of A differ by 1 ulp (measured on a 2 x 2 grid, one chunk
+    vs two: XLA:CPU vectorises a batch of 2 and of 4 points differently), which can swap the
+    order of a complex-conjugate pair of zeros. A grid of at most ``CHUNK_POINTS`` points is one
+    chunk by default, i.e. exactly one ``linearize_envelope`` call. For a given chunking the
+    result does not depend on the number of processes (tested bit for bit). The last chunk is
+    padded by repeating its last altitude (one compilation for all chunks) and trimmed after.
 
     Files: ``partial_dir/manifest.json`` (the fingerprint of model, grid, chunking and
     options) and ``chunk_NNNNNN.npz`` (``save_envelope`` files of the chunk's columns, their
