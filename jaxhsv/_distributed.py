@@ -384,15 +384,13 @@ def _last_error_line(log) -> str | None:
     return None
 
 
-def launch_local(
-    command: str, argv, n: int, *, pdir, progress=None, quiet=False, grace_s: float = 5.0
-) -> int:
+def launch_local(command: str, argv, n: int, *, pdir, progress=None, quiet=False) -> int:
     """Run ``python -m jaxhsv ARGV`` as ``n`` processes on 127.0.0.1 and watch them.
 
     Each child gets ``--coordinator 127.0.0.1:PORT --num-processes n --process-id i`` (a free
     port; the coordinator binds to 127.0.0.1 only); their output goes to log files. When every
     child exits 0, process 0's standard output is printed and 0 returned. As soon as one exits
-    otherwise, the others are stopped (SIGTERM, SIGKILL after ``grace_s``) and one line says
+    otherwise, the others are stopped (SIGKILL) and one line says
     which failed and how (``DistributedError``); a child's own ``error:`` line is passed on with
     its exit status 2 (bad input found late).
 
@@ -446,7 +444,7 @@ def launch_local(
                 for p in procs[1:]:
                     with contextlib.suppress(subprocess.TimeoutExpired):
                         p.wait(timeout=30)
-                _stop(procs, grace_s)
+                _stop(procs)
                 if progress is not None and not quiet and codes[0] == 0:
                     progress(final=True)
                     sys.stderr.write("\n")
@@ -466,7 +464,7 @@ def launch_local(
         time.sleep(0.5)  # let a cascade (jax aborting the peers of a dead process) settle
         codes = [p.poll() for p in procs]
         failed = [(i, c) for i, c in enumerate(codes) if c not in (None, 0)]
-        _stop(procs, grace_s)
+        _stop(procs)
         for i, _ in failed:
             msg = _last_error_line(logs[i])
             if msg is not None and codes[i] == 2:
@@ -480,23 +478,21 @@ def launch_local(
             "the rest"
         )
     except BaseException:
-        _stop(procs, grace_s)
+        _stop(procs)
         raise
 
 
-def _stop(procs, grace_s):
+def _stop(procs):
+    # SIGKILL, not SIGTERM: a SIGTERMed process 0 ran on until a 5 s grace ran out (measured:
+    # 5.9 s from a worker's death to the launcher's exit, 0.9 s with SIGKILL; jax.distributed
+    # installs a SIGTERM handler for preemption). Chunks are written atomically, so a kill loses
+    # at most the chunk in progress (its temporary file is removed on --resume).
     for p in procs:
         if p.poll() is None:
             with contextlib.suppress(OSError):
-                p.terminate()
-    t0 = time.monotonic()
-    for p in procs:
-        try:
-            p.wait(timeout=max(0.1, grace_s - (time.monotonic() - t0)))
-        except subprocess.TimeoutExpired:
-            with contextlib.suppress(OSError):
                 p.kill()
-            p.wait()
+    for p in procs:
+        p.wait()
 
 
 def _rmtree(d):

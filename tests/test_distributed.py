@@ -167,10 +167,12 @@ def test_database_sigkill_worker_fails_fast_then_resume_gives_same_arrays(tmp_pa
     line = _one_error_line(r.stderr, "database")
     assert "process 1 of 2 was killed by SIGKILL" in line and "--resume" in line
     assert dt < BOUND_S
+    print(f"kill -> launcher exit: {dt:.2f} s; {line}")  # for the notes (pytest -s)
     assert not out.exists()
     left = len(glob.glob(str(out) + ".partial/chunk_*.npz"))
     assert at_kill <= left < 235
-    r = _jaxhsv([*args, "--out", str(out), "--local-processes", "2", "--resume"])
+    # Resumed by one process: the chunks do not depend on who wrote them.
+    r = _jaxhsv([*args, "--out", str(out), "--resume"])
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["chunks"]["resumed"] >= at_kill and s["chunks"]["total"] == 235
@@ -229,6 +231,7 @@ def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
     line = _one_error_line(err, "database")
     assert "process 1 of 2 stopped" in line and "for 3 s" in line and "--resume" in line
     assert 3.0 <= dt < 3.0 + 20.0
+    print(f"kill -> process 0 exit: {dt:.2f} s; {line}")  # for the notes (pytest -s)
     assert not out.exists()
 
 
