@@ -36,8 +36,13 @@ the mode shapes and loads unchanged and divides eta (hence Delta tau) by s, so t
 |Delta tau_1| needs s = Delta tau_1 / Delta tau_1,paper, i.e. omega scaled by sqrt(s) (eq. 27
 violated), or equivalently the generalised forces N multiplied by 1/s.
 
+5. ``--joint`` ("trim kept"): for a few of the optima, Table 7's alpha, delta_e, phi are held
+   exactly and the six trim equations are solved for eta and three trim-calibrated parameters
+   (c_e, x_cg, eta_c; bounds of scripts/calibrate_trim.py), so Delta tau is read at Table 7's
+   trim; the shipped beam is the check (it must give back the calibrated values).
+
 Run (resumable: finished cases are kept in the checkpoint and skipped):
-    JAX_ENABLE_X64=1 .venv/bin/python scripts/calibrate_deflections.py [--quick] [--steps 300]
+    JAX_ENABLE_X64=1 .venv/bin/python scripts/calibrate_deflections.py [--quick] [--joint]
 Writes ``jaxhsv/structure/deflection_study.json`` (read by the report; small).
 """
 
@@ -397,6 +402,77 @@ def _print_case(key, d):
     )
 
 
+#: Trim parameters re-fitted in the "trim kept" stage, with the bounds of scripts/calibrate_trim.py.
+JOINT = {"c_e": (6.0, 20.0), "x_cg": (45.0, 65.0), "eta_c": (0.5, 1.0)}
+JOINT_CASES = (
+    "shipped",
+    "R=4,P=0.7,max_dtau1",
+    "R=10,P=0.5,max_dtau1",
+    "R=10,P=0.7,fit_both",
+    "R=30,P=0.9,max_dtau1",
+)
+
+
+def joint_trim_kept(setup, beam, iters=12):
+    """Keep Table 7's alpha, delta_e, phi *exactly* with this beam: solve the six trim equations
+    (V', alpha', Q', and omega^2 eta = N) for (eta, c_e, x_cg, eta_c) by Newton with the AD
+    Jacobian (the model is rebuilt from the vehicle inside, so dN/d(c_e, x_cg) is included).
+
+    Returns a dict with the re-fitted parameters, whether they stay in the calibrate_trim bounds,
+    the residual, and Delta tau at this kept trim."""
+    from jaxhsv.dynamics import eom
+
+    T7 = _paper.TABLE7
+    a, de, ph = np.radians(T7["alpha_deg"]), np.radians(T7["delta_e_deg"]), T7["phi"]
+    veh0 = with_beam(setup.veh, beam)
+    names = list(JOINT)
+
+    def model_of(q):
+        veh = veh0
+        for k, name in enumerate(names):
+            veh = eqx.tree_at(lambda v, n=name: getattr(v, n), veh, q[3 + k])
+        return PhysicsModel(veh)
+
+    def resid(q):
+        m = model_of(q)
+        eta = q[:3]
+        x = jnp.concatenate(
+            [
+                jnp.stack([setup.V, a, 0.0, a, setup.h]),
+                jnp.stack([eta, jnp.zeros(3)], -1).reshape(-1),
+            ]
+        )
+        xd = eom(m, x, jnp.stack([de, ph]))
+        g = 32.174
+        ell = jnp.sqrt(m.Iyy / m.mass)
+        rows = jnp.stack([xd[0] / g, xd[1] * setup.V / g, xd[2] * ell / g])
+        return jnp.concatenate([rows, xd[6::2][:3] / m.omega**2])
+
+    rj = jax.jit(lambda q: (resid(q), jax.jacfwd(resid)(q)))
+    q = jnp.concatenate(
+        [jnp.asarray(setup.tr.eta), jnp.asarray([float(getattr(setup.veh, n)) for n in names])]
+    )
+    for _ in range(iters):
+        r, J = rj(q)
+        if not np.all(np.isfinite(np.asarray(r))):
+            break
+        q = q - jnp.linalg.solve(J, r)
+    r, _ = rj(q)
+    md = modes(beam)
+    pars = {n: float(q[3 + k]) for k, n in enumerate(names)}
+    return {
+        "parameters": pars,
+        "start_parameters": {n: float(getattr(setup.veh, n)) for n in names},
+        "inside_calibrate_trim_bounds": bool(
+            all(lo <= pars[n] <= hi for n, (lo, hi) in JOINT.items())
+        ),
+        "max_scaled_residual": float(np.max(np.abs(np.asarray(r)))),
+        "eta": np.asarray(q[:3]).tolist(),
+        "eta_paper_B": np.asarray(eta_to_paper(q[:3])).tolist(),
+        "delta_tau_deg": [float(np.degrees(md.Phi1 @ q[:3])), float(np.degrees(md.Phi2 @ q[:3]))],
+    }
+
+
 def _save(path, data):
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
@@ -416,6 +492,12 @@ def main(argv=None):
         help="stop after this many new cases (checkpointing; rerun to resume)",
     )
     ap.add_argument("--no-trim", action="store_true", help="skip the full-trim check")
+    ap.add_argument(
+        "--joint",
+        action="store_true",
+        help="after the scan: keep Table 7's alpha, delta_e, phi exactly for the "
+        "JOINT_CASES beams by re-fitting c_e, x_cg, eta_c (trim kept)",
+    )
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     setup = Setup()
@@ -496,6 +578,37 @@ def main(argv=None):
             data["cases"][key] = d
             new += 1
             _print_case(key, d)
+            _save(args.out, data)
+    if args.joint:
+        data.setdefault("trim_kept", {})
+        for key in JOINT_CASES:
+            if key in data["trim_kept"] or (key != "shipped" and key not in data["cases"]):
+                continue
+            t1 = time.perf_counter()
+            if key == "shipped":  # check: must give back the calibrated parameters
+                beam = setup.veh.beam
+            else:
+                b = data["cases"][key]["beam"]
+                beam = Beam(
+                    b["length"],
+                    b["mass_per_length"],
+                    b["ei"],
+                    mass_shape=b["mass_shape"],
+                    ei_shape=b["ei_shape"],
+                    point_positions=b["point_positions"],
+                    point_masses=b["point_masses"],
+                    n_basis=b["n_basis"],
+                )
+            j = joint_trim_kept(setup, beam)
+            j["seconds"] = round(time.perf_counter() - t1, 1)
+            data["trim_kept"][key] = j
+            print(
+                f"trim kept, {key}: dtau {j['delta_tau_deg'][0]:+.4f} "
+                f"{j['delta_tau_deg'][1]:+.4f} deg with {j['parameters']} (inside bounds: "
+                f"{j['inside_calibrate_trim_bounds']}, residual {j['max_scaled_residual']:.1e},"
+                f" {j['seconds']} s)",
+                flush=True,
+            )
             _save(args.out, data)
     data["provenance"] = {
         "script": "scripts/calibrate_deflections.py",

@@ -92,6 +92,24 @@ def test_reachable_set_claims_follow_from_the_study_file():
     assert min(d1) > _paper.DELTA_TAU_DEG[0] / 2
 
 
+def test_trim_kept_stage():
+    """The 'trim kept' solve (Table 7's alpha, delta_e, phi exact; c_e, x_cg, eta_c re-fitted):
+    for the shipped beam it must return the calibrated vehicle's own parameters (an independent
+    record: jaxhsv/vehicle/calibrated_vehicle.json, which met Table 7 to 3e-5), and every case
+    must have converged; the reachable |dtau1| with the trim kept stays far from the paper's."""
+    study = _load(_flex.DEFLECTION_STUDY)
+    kept = study["trim_kept"]
+    cal = _load(os.path.join(ROOT, "jaxhsv", "vehicle", "calibrated_vehicle.json"))["parameters"]
+    for name, val in kept["shipped"]["parameters"].items():
+        assert val == pytest.approx(cal[name], rel=1e-3), name
+    for key, j in kept.items():
+        assert j["max_scaled_residual"] < 1e-10, key
+    inside = [j["delta_tau_deg"][0] for j in kept.values() if j["inside_calibrate_trim_bounds"]]
+    assert min(inside) > _paper.DELTA_TAU_DEG[0] / 5
+    blocks, _, _ = _flex.deflection_blocks(study)
+    assert any(b[0] == "table" and b[1][0] == "beam" for b in blocks)
+
+
 def test_figure6_text_matches_the_sweep():
     f6 = _load(_flex.FIGURE6_PHYSICS)
     d = np.asarray(f6["dtau1_deg"])

@@ -100,7 +100,8 @@ def deflection_blocks(study):
     if best_pl is not None:
         rows.append(
             {
-                "quantity": "largest |Δτ1| at trim, ω of eq. 27 held, plausible beams (R ≤ 10, "
+                "quantity": "largest |Δτ1| at the calibrated trim's α, δe, φ, ω of eq. 27 held, "
+                "plausible beams (R ≤ 10, "
                 "P ≤ 0.7) [deg]",
                 "paper": p1,
                 "jaxhsv": best_pl["static_dtau_deg"][0],
@@ -174,7 +175,65 @@ def deflection_blocks(study):
             "beam is shipped: the default vehicle keeps the frequency-only beam."
         )
     blocks.append(("text", why))
-    data = {"best_plausible": best_pl, "best_any": best, "required": rq, "shipped": sh}
+    kept = study.get("trim_kept") or {}
+    if kept:
+        kh = [
+            "beam",
+            "Δτ1, Δτ2 [deg] with Table 7's α, δe, φ kept exactly",
+            "c_e [ft]",
+            "x_cg [ft]",
+            "η_c",
+            "inside calibrate_trim bounds",
+            "η_paper (B)",
+        ]
+        kt = []
+        for key, j in kept.items():
+            p_ = j["parameters"]
+            kt.append(
+                [
+                    key.replace("max_dtau1", "most negative Δτ1").replace("_", " "),
+                    f"{j['delta_tau_deg'][0]:+.4f}, {j['delta_tau_deg'][1]:+.4f}",
+                    f"{p_['c_e']:.3f}",
+                    f"{p_['x_cg']:.3f}",
+                    f"{p_['eta_c']:.4f}",
+                    "yes" if j["inside_calibrate_trim_bounds"] else "no",
+                    ", ".join(f"{e:+.4f}" for e in j["eta_paper_B"]),
+                ]
+            )
+        blocks += [
+            (
+                "text",
+                "**With the trim kept.** For the beams below, Table 7's α, δe, φ are held "
+                "exactly and the trim equations are solved instead for η and three of the "
+                "trim-calibrated parameters (elevator chord c_e, CG x_cg, combustion "
+                "efficiency η_c; Newton with the AD Jacobian). 'shipped' is the check: it "
+                "returns the calibrated vehicle's own values.",
+            ),
+            ("table", kh, kt),
+        ]
+        data_kept = kept
+        ok = [j for k, j in kept.items() if k != "shipped" and j["inside_calibrate_trim_bounds"]]
+        if ok:
+            bk = min(ok, key=lambda j: j["delta_tau_deg"][0])
+            rows.append(
+                {
+                    "quantity": "largest |Δτ1| with Table 7's α, δe, φ kept (c_e, x_cg, η_c re-fitted "
+                    "inside their bounds) [deg]",
+                    "paper": p1,
+                    "jaxhsv": bk["delta_tau_deg"][0],
+                    "note": f"{abs(p1 / bk['delta_tau_deg'][0]):.0f}× short; Δτ2 there "
+                    f"{bk['delta_tau_deg'][1]:+.4f}° (paper {p2:+.4f}°)",
+                }
+            )
+    else:
+        data_kept = None
+    data = {
+        "best_plausible": best_pl,
+        "best_any": best,
+        "required": rq,
+        "shipped": sh,
+        "trim_kept": data_kept,
+    }
     return blocks, rows, data
 
 
