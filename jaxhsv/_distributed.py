@@ -219,7 +219,8 @@ class Marker:
     marker for process 0 to sum up.
     """
 
-    def __init__(self, pdir, group: ProcessGroup, run_id: str):
+    def __init__(self, pdir, group: ProcessGroup, run_id: str, command: str = "jaxhsv"):
+        self.pdir, self.command = pdir, command
         self.path = marker_path(pdir, group.process_id)
         self.group, self.run_id = group, run_id
         self.beat = 0
@@ -247,8 +248,21 @@ class Marker:
                 atomic_write_text(self.path, json.dumps(doc))
 
     def _loop(self):
+        # Process 0 also watches the others while it computes its own share, so a dead worker
+        # ends the run after heartbeat_timeout, not after process 0's whole share: the main
+        # thread may be inside XLA, so the watchdog ends the process itself (os._exit; the
+        # finished chunks stay for --resume).
+        watch = _Watch(self.pdir, self.group, self.run_id) if self.group.is_main else None
         while not self._stop.wait(HEARTBEAT_INTERVAL_S):
             self._write("running")
+            if watch is not None:
+                try:
+                    watch.check(skip=(0,))
+                except DistributedError as exc:
+                    if self._stop.is_set():
+                        return  # the main thread is done; wait_for_all reports it
+                    print(f"jaxhsv {self.command}: error: {exc}", file=sys.stderr, flush=True)
+                    os._exit(1)
 
     def __enter__(self):
         if self.group.distributed:
@@ -277,24 +291,23 @@ def read_marker(pdir, process_id):
         return None
 
 
-def wait_for_all(
-    pdir, group: ProcessGroup, run_id: str, *, poll_s: float = 0.2, on_poll=None
-) -> list[dict]:
-    """Process 0: block until every process's marker says ``done`` for ``run_id``; returns the
-    markers (process order).
+class _Watch:
+    """Process 0's view of the other processes' markers (``check`` raises on a failed or
+    silent one; the silence is timed on process 0's clock, so the hosts' clocks need not
+    agree)."""
 
-    Raises:
-        DistributedError: a marker says ``error`` (its message is passed on), or one has not
-            changed for ``group.heartbeat_timeout`` seconds (process 0's clock: no reliance on
-            the hosts' clocks agreeing).
-    """
-    n = group.num_processes
-    last = {p: (None, time.monotonic()) for p in range(n)}
-    while True:
-        done = {}
+    def __init__(self, pdir, group: ProcessGroup, run_id: str):
+        self.pdir, self.group, self.run_id = pdir, group, run_id
+        self.last = {p: (None, time.monotonic()) for p in range(group.num_processes)}
+
+    def check(self, skip=()) -> dict:
+        """The ``done`` markers by process; raises ``DistributedError`` as described."""
+        n, pdir, done = self.group.num_processes, self.pdir, {}
         for p in range(n):
+            if p in skip:
+                continue
             m = read_marker(pdir, p)
-            if m is not None and m.get("run") != run_id:
+            if m is not None and m.get("run") != self.run_id:
                 m = None  # a marker of an earlier run
             key = None if m is None else (m.get("beat"), m.get("state"))
             if m is not None and m.get("state") == "error":
@@ -306,17 +319,34 @@ def wait_for_all(
                 done[p] = m
                 continue
             now = time.monotonic()
-            if key != last[p][0]:
-                last[p] = (key, now)
-            elif now - last[p][1] > group.heartbeat_timeout:
+            if key != self.last[p][0]:
+                self.last[p] = (key, now)
+            elif now - self.last[p][1] > self.group.heartbeat_timeout:
                 seen = "no marker" if m is None else f"marker unchanged ({marker_path(pdir, p)})"
                 raise DistributedError(
-                    f"process {p} of {n} stopped: {seen} for {group.heartbeat_timeout:.0f} s, "
-                    f"so it died or hung; the finished chunks are kept in {pdir}: rerun with "
-                    "--resume to compute the rest"
+                    f"process {p} of {n} stopped: {seen} for "
+                    f"{self.group.heartbeat_timeout:.0f} s, so it died or hung; the finished "
+                    f"chunks are kept in {pdir}: rerun with --resume to compute the rest"
                 )
-        if len(done) == n:
-            return [done[p] for p in range(n)]
+        return done
+
+
+def wait_for_all(
+    pdir, group: ProcessGroup, run_id: str, *, poll_s: float = 0.2, on_poll=None
+) -> list[dict]:
+    """Process 0: block until every process's marker says ``done`` for ``run_id``; returns the
+    markers (process order).
+
+    Raises:
+        DistributedError: a marker says ``error`` (its message is passed on), or one has not
+            changed for ``group.heartbeat_timeout`` seconds (process 0's clock: no reliance on
+            the hosts' clocks agreeing).
+    """
+    watch = _Watch(pdir, group, run_id)
+    while True:
+        done = watch.check()
+        if len(done) == group.num_processes:
+            return [done[p] for p in range(group.num_processes)]
         if on_poll is not None:
             on_poll()
         time.sleep(poll_s)

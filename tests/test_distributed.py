@@ -181,15 +181,17 @@ def test_database_sigkill_worker_fails_fast_then_resume_gives_same_arrays(tmp_pa
 
 def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
     # Processes started by hand (as srun/ssh would): process 0 must notice that process 1
-    # stopped (its marker no longer changes) and exit 1 with one line, not hang.
+    # stopped (its marker no longer changes) and exit 1 with one line, not hang -- and do so
+    # while it is still computing its own share (its watchdog thread), not after it.
     out = tmp_path / "db.npz"
     port = dist.free_port()
+    n_chunks = 9766  # 10^7 samples: process 0's own share takes far longer than the test
     args = [
         *DB,
         "--samples",
-        "60000",
+        "10000000",
         "--chunk-size",
-        "256",
+        "1024",
         "--out",
         str(out),
         "--coordinator",
@@ -217,7 +219,7 @@ def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
         pdir = str(out) + ".partial"
         t_end = time.monotonic() + 300
         while time.monotonic() < t_end and main.poll() is None:
-            if os.path.exists(dist.marker_path(pdir, 1)) and glob.glob(pdir + "/chunk_*"):
+            if os.path.exists(dist.marker_path(pdir, 1)):  # the worker is in its chunk loop
                 break
             time.sleep(0.005)
         worker.kill()
@@ -230,7 +232,8 @@ def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
     assert main.returncode == 1, err
     line = _one_error_line(err, "database")
     assert "process 1 of 2 stopped" in line and "for 3 s" in line and "--resume" in line
-    assert 3.0 <= dt < 3.0 + 20.0
+    assert 3.0 <= dt < 3.0 + 7.0
+    assert len(glob.glob(str(out) + ".partial/chunk_*.npz")) < n_chunks // 2  # mid-share
     print(f"kill -> process 0 exit: {dt:.2f} s; {line}")  # for the notes (pytest -s)
     assert not out.exists()
 

@@ -514,7 +514,7 @@ def linearize_envelope_chunked(
         except (OSError, ValueError, KeyError):
             return None  # missing, truncated or corrupted: recompute
 
-    with dist.Marker(pdir, group, run_id) as marker:
+    with dist.Marker(pdir, group, run_id, "envelope") as marker:
         for i, (a, b) in enumerate(chunks):
             if not group.owns(i) or (resume and valid(i, a, b) is not None):
                 continue

@@ -537,7 +537,7 @@ def generate_to_file(
     n_skip = n_comp = n_bad = n_comp_samples = 0
     t0 = time.perf_counter()
     done = 0
-    with dist.Marker(pdir, group, run_id) as marker:
+    with dist.Marker(pdir, group, run_id, "database") as marker:
         for i, (start, stop) in enumerate(bounds):
             if not group.owns(i):
                 continue
