@@ -458,7 +458,8 @@ def launch_local(command: str, argv, n: int, *, pdir, progress=None, quiet=False
             logs.append(log)
         if not quiet:
             print(
-                f"jaxhsv {command}: {n} processes on 127.0.0.1:{port} (logs in {logdir})",
+                f"jaxhsv {command}: {n} process{'es' if n != 1 else ''} on 127.0.0.1:{port} "
+                f"(logs in {logdir})",
                 file=sys.stderr,
                 flush=True,
             )
