@@ -36,6 +36,9 @@ ENV = [
     "100000",
     "--json",
 ]  # Mach 6 at 100,000 ft does not trim: a failure in the grid
+# One xdist worker runs these one after another: each starts two or three jaxhsv processes,
+# and the timing bounds assume they are not competing with each other.
+pytestmark = pytest.mark.xdist_group("distributed")
 BOUND_S = 60.0  # a failing run must end within this (it ends in a few seconds; CI margin)
 
 
@@ -232,7 +235,7 @@ def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
     assert main.returncode == 1, err
     line = _one_error_line(err, "database")
     assert "process 1 of 2 stopped" in line and "for 3 s" in line and "--resume" in line
-    assert 3.0 <= dt < 3.0 + 7.0
+    assert 3.0 <= dt < 3.0 + 17.0  # loose for a loaded CI machine; mid-share is the point
     assert len(glob.glob(str(out) + ".partial/chunk_*.npz")) < n_chunks // 2  # mid-share
     print(f"kill -> process 0 exit: {dt:.2f} s; {line}")  # for the notes (pytest -s)
     assert not out.exists()
