@@ -7,12 +7,15 @@ waits until every process has finished, assembles the one result file (atomicall
 the folder. ``--resume`` skips every valid chunk whichever process wrote it. The folder must be
 on a file system that every process sees (docs/data.md).
 
-Processes meet through ``jax.distributed`` (the coordinator's key-value store and barriers:
-the run id, "the folder is ready") and watch each other through the shared folder: every
-process rewrites ``OUT.partial/process_III.json`` every ``HEARTBEAT_INTERVAL_S`` and marks it
-``done`` (or ``error`` with its message) at the end. Process 0 fails with one line naming the
-process as soon as a marker says ``error``, or when a marker has not changed for
-``heartbeat_timeout`` seconds (a killed or hung process), never hangs.
+Processes meet through ``jax.distributed`` (the coordinator's key-value store: the run id,
+which process 0 publishes once the folder is ready) and watch each other through the shared
+folder: every process rewrites ``OUT.partial/process_III.json`` every
+``HEARTBEAT_INTERVAL_S`` and marks it ``done`` (or ``error`` with its message) at the end.
+Process 0 fails with one line naming the process as soon as a marker says ``error``, or when a
+marker has not changed for ``heartbeat_timeout`` seconds (a killed or hung process), also while
+it computes its own share (a watchdog thread), and never hangs. The coordinator client is
+jax's own (``jax._src.distributed.global_state.client``: not public API, used for the
+key-value store only).
 
 jax's coordination service normally aborts every process (SIGABRT and a C++ stack trace) when
 one task dies; we turn on ``jax_enable_recoverability`` so that a dead worker leaves process 0
@@ -94,19 +97,6 @@ class ProcessGroup:
             raise DistributedError(
                 f"process {self.process_id}: no {key!r} from process 0 within "
                 f"{self.timeout_s:.0f} s ({_first_line(exc)}); did process 0 start?"
-            ) from exc
-
-    def barrier(self, name: str):
-        """Wait until every process has reached ``name`` (bounded by ``timeout_s``)."""
-        if not self.distributed:
-            return
-        try:
-            self._client().wait_at_barrier(f"jaxhsv/{name}", int(1000 * self.timeout_s))
-        except Exception as exc:
-            raise DistributedError(
-                f"process {self.process_id}: not every one of the {self.num_processes} "
-                f"processes reached {name!r} within {self.timeout_s:.0f} s "
-                f"({_first_line(exc)}); one of them died or never started"
             ) from exc
 
     def disconnect(self):
