@@ -8,6 +8,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .. import _aot
 from ..models.base import AbstractModel, Forces
 
 
@@ -163,4 +164,6 @@ def eom_jacobian(model: AbstractModel, x, u):
 
 #: ``eom_jacobian`` compiled once per (model structure, dtype) and shared by every caller in the
 #: process: the eager trim's iterations and ``linearize`` (issue 10, "one compiled kernel").
-eom_jacobian_jit = eqx.filter_jit(eom_jacobian)
+#: With the on-disk program store on (``jaxhsv._aot``; the CLI turns it on) a later process
+#: loads the serialised program instead of tracing the model again.
+eom_jacobian_jit = _aot.exported(eom_jacobian, "eom_jacobian")

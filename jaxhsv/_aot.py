@@ -1,0 +1,171 @@
+"""Serialised programs on disk (``jax.export``), so a warm CLI call skips tracing and lowering.
+
+JAX's persistent compilation cache skips XLA's *compile* on a second run, but every process
+still traces the Python model to a jaxpr and lowers it to StableHLO before it can look the
+executable up. For the physics model's value-and-Jacobian kernel that is about 1.5 s of the
+4.5-5 s a warm ``jaxhsv trim`` took (issue 10, measured with cProfile: trace 1.0 s, lowering
+0.5 s, executable load 1.3 s, ``import jax`` 1.1 s). ``jax.export`` serialises the lowered
+program; deserialising it and calling it needs no trace of the model, and its executable is
+then a persistent-cache hit like any other.
+
+``exported(fn, name)`` wraps ``fn(*args)`` (arguments are pytrees, e.g. an ``eqx.Module`` and
+arrays). When a store directory is set (``enable(path)``; the CLI does this under its cache
+directory) and every argument is concrete, the call is served from ``<store>/<name>-<key>.jaxexp``,
+written atomically the first time. Otherwise, and whenever anything about the call cannot be
+keyed safely, it is an ordinary ``equinox.filter_jit`` call: same program, same numbers.
+
+The key covers everything the traced program depends on besides the array *values*: the
+function's name, the jaxhsv source (a hash of every file in the package, so editing the code
+invalidates the store), the versions of jax and jaxlib, the x64 flag, the backend, the pytree
+structure of the arguments with their static fields, the shapes and dtypes of the array
+leaves, and the non-array leaves' ``repr`` (a ``repr`` holding a memory address, which would
+never match twice, turns the store off for that call).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import pathlib
+import tempfile
+
+import equinox as eqx
+import jax
+
+
+_STORE: str | None = None
+_SOURCE_HASH: str | None = None
+
+
+def enable(path: str | os.PathLike | None) -> None:
+    """Serve ``exported`` kernels from ``path`` (created if missing); ``None`` turns it off."""
+    global _STORE
+    if path is None:
+        _STORE = None
+        return
+    try:  # jax.export serialises with flatbuffers (a jaxhsv dependency; checked, not assumed)
+        import flatbuffers  # noqa: F401
+    except ImportError:
+        _STORE = None
+        return
+    os.makedirs(path, exist_ok=True)
+    _STORE = os.fspath(path)
+
+
+def store_dir() -> str | None:
+    """The directory in use, or None when the store is off."""
+    return _STORE
+
+
+def _source_hash() -> str:
+    global _SOURCE_HASH
+    if _SOURCE_HASH is None:
+        h = hashlib.sha256()
+        root = pathlib.Path(__file__).resolve().parent
+        for p in sorted(root.rglob("*")):
+            if p.suffix in (".py", ".json") and p.is_file():
+                h.update(str(p.relative_to(root)).encode())
+                h.update(p.read_bytes())
+        _SOURCE_HASH = h.hexdigest()
+    return _SOURCE_HASH
+
+
+def _key(name, treedef, leaves, static_leaves) -> str | None:
+    import jaxlib
+
+    statics = repr(static_leaves)
+    if " at 0x" in statics:  # an object identified by its address: never the same twice
+        return None
+    h = hashlib.sha256()
+    for part in (
+        name,
+        _source_hash(),
+        jax.__version__,
+        jaxlib.__version__,
+        str(jax.config.jax_enable_x64),
+        jax.default_backend(),
+        str(treedef),
+        repr([(tuple(x.shape), str(x.dtype)) for x in leaves]),
+        statics,
+    ):
+        h.update(part.encode())
+        h.update(b"\0")
+    return h.hexdigest()[:32]
+
+
+def _write_atomic(path: str, data: bytes) -> None:
+    d = os.path.dirname(path)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=".jaxexp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def exported(fn, name: str | None = None):
+    """``eqx.filter_jit(fn)``, served from the on-disk store when it is enabled (module doc)."""
+    name = name or fn.__name__
+    jitted = eqx.filter_jit(fn)
+    memo: dict = {}
+
+    @functools.wraps(fn)
+    def wrapper(*args):
+        if _STORE is None:
+            return jitted(*args)
+        leaves_all, treedef = jax.tree_util.tree_flatten(args)
+        if any(isinstance(x, jax.core.Tracer) for x in leaves_all):
+            return jitted(*args)
+        is_arr = [eqx.is_array(x) for x in leaves_all]
+        leaves = [x for x, a in zip(leaves_all, is_arr) if a]
+        statics = [None if a else x for x, a in zip(leaves_all, is_arr)]
+        key = _key(name, treedef, leaves, statics)
+        if key is None:
+            return jitted(*args)
+        call = memo.get(key)
+        if call is None:
+            exp = _load_or_export(name, key, fn, treedef, is_arr, statics, leaves)
+            # One jit around the call: ``exp.call`` on concrete arrays dispatches as a primitive
+            # whose cache missed again on the second call here (two loads of one executable).
+            call = memo[key] = jax.jit(exp.call)
+        # Committed inputs every time: jit keys its executables on committed-ness, and the
+        # first trim step's (x, u) are uncommitted where later ones are not (one more load).
+        return call(*jax.device_put(leaves, _device(leaves)))
+
+    wrapper.jitted = jitted
+    return wrapper
+
+
+def _device(leaves):
+    for x in leaves:
+        if isinstance(x, jax.Array) and getattr(x, "committed", False):
+            return next(iter(x.devices()))
+    return jax.devices()[0]
+
+
+def _load_or_export(name, key, fn, treedef, is_arr, statics, leaves):
+    from jax import export
+
+    path = os.path.join(_STORE, f"{name}-{key}.jaxexp")
+    if os.path.exists(path):
+        try:
+            with open(path, "rb") as f:
+                return export.deserialize(bytearray(f.read()))
+        except Exception:  # a truncated or foreign file: rebuild it below
+            pass
+
+    def flat(*arrays):
+        it = iter(arrays)
+        full = [next(it) if a else s for a, s in zip(is_arr, statics)]
+        return fn(*jax.tree_util.tree_unflatten(treedef, full))
+
+    exp = export.export(jax.jit(flat))(*leaves)
+    try:
+        _write_atomic(path, bytes(exp.serialize()))
+    except OSError:
+        pass  # a read-only store still gives the exported program for this process
+    return exp
