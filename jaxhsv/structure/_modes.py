@@ -193,6 +193,11 @@ def modes(beam: Beam, n_modes: int = 3) -> Modes:
     Source: paper §2.1 eqs. 1-3 and §3.1 eqs. 27-28; SPEC §5 and §1 (normalisation, sign).
     jit-compiled; differentiable with respect to every array field of the beam (the elastic
     eigenvalues must be distinct, which they are for a 1-D beam).
+
+    Known issue (jaxlib 0.10.x, CPU): a large ``jax.vmap`` of ``modes`` (hundreds of beams or more, worst
+    with a gradient) can hang inside ``block_until_ready``: concurrent batched LAPACK calls block
+    every intra-op worker (issue 13, ``scripts/repro_lapack_deadlock.py``). Set ``PJRT_NPROC``
+    above the program's LAPACK calls (32 for vmap + jacrev) or to 1 before JAX starts.
     """
     if not isinstance(beam, Beam):
         raise ValueError(f"beam must be a jaxhsv.structure.Beam; got {type(beam).__name__}")
