@@ -1,4 +1,4 @@
-from jaxhsv.cli import main
+from jaxhsv.cli import entry
 
 
-raise SystemExit(main())
+entry()

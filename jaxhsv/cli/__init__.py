@@ -80,3 +80,35 @@ def main(argv=None) -> int:
     except ValueError as exc:  # bad user input: clear message, no traceback
         print(f"jaxhsv {args.command}: error: {exc}", file=sys.stderr)
         return 2
+
+
+def _distributed_active() -> bool:
+    try:
+        from jax._src import distributed
+
+        return distributed.global_state.client is not None
+    except Exception:  # private API moved: assume it may be, and exit the normal way
+        return True
+
+
+def entry() -> None:
+    """The ``jaxhsv`` console script: ``main()``, then exit without the interpreter's teardown.
+
+    Tearing down a process that holds XLA executables and thousands of traced objects took
+    0.3-0.7 s of a 4-5 s warm ``jaxhsv trim`` (measured, issue 10); everything the command
+    writes is written and flushed before ``main`` returns (files atomically, the persistent
+    cache synchronously), so the process ends with ``os._exit`` after flushing stdout and
+    stderr. ``JAXHSV_FAST_EXIT=0`` restores the normal exit, and a process in a
+    ``jax.distributed`` group always exits normally (its shutdown talks to the coordinator).
+    """
+    import logging
+
+    rc = main()
+    if os.environ.get("JAXHSV_FAST_EXIT", "1") != "0" and not _distributed_active():
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            logging.shutdown()
+        finally:
+            os._exit(rc)
+    raise SystemExit(rc)
