@@ -23,6 +23,7 @@ class Regime(enum.IntFlag):
     OUT_OF_TABLE1_RANGE = 1 << 8
     NEGATIVE_PRESSURE = 1 << 9
     STRUCTURAL_ENVELOPE = 1 << 10
+    NEGATIVE_FUEL = 1 << 11
 
 
 _MESSAGES = {
@@ -37,6 +38,7 @@ _MESSAGES = {
     Regime.OUT_OF_TABLE1_RANGE: "a variable is outside the paper's Table 1 ranges",
     Regime.NEGATIVE_PRESSURE: "linear piston theory gave a negative surface pressure",
     Regime.STRUCTURAL_ENVELOPE: "a flexible coordinate is outside the modelled range",
+    Regime.NEGATIVE_FUEL: "fuel equivalence ratio phi < 0 (heat removal): outside the model",
 }
 
 # Codes that make a point invalid (its numbers are NaN); the others are warnings only.
@@ -48,6 +50,7 @@ INVALID = (
     | Regime.INLET_UNSTART
     | Regime.SUBSONIC
     | Regime.ATMOSPHERE_RANGE
+    | Regime.NEGATIVE_FUEL
 )
 
 

@@ -565,15 +565,20 @@ def test_nominal_sanity_mach8_85kft():
     assert r.p_e[0] > NOMINAL["p_inf"]  # under-expanded at the internal nozzle exit
 
 
-def test_heat_removal_inside_jit_is_smooth_then_nan():
-    # phi < 0 is refused for concrete input; inside jit a small negative phi is a smooth
-    # continuation (heat removal speeds the flow up), a large one leaves the supersonic Rayleigh
-    # branch (M4 -> inf): NaN, and EngineResult.valid is False there.
-    out = run([_vec(phi=-0.02), _vec(phi=-1.0)])
-    assert np.isfinite(out.thrust[0]) and out.stations.M[0, 4] > out.stations.M[0, 3]
-    assert np.isnan(out.thrust[1]) and np.all(np.isnan(out.stations.M[1]))
+def test_heat_removal_inside_jit_is_nan_with_a_flag():
+    # phi < 0 is refused for concrete input; inside jit it is flagged NEGATIVE_FUEL and NaN:
+    # a small negative phi would otherwise give a finite, plausible-looking number (heat
+    # removal speeds the flow up) and a large one leaves the supersonic Rayleigh branch.
+    from jaxhsv._results import Regime
+
+    out = run([_vec(phi=-0.02), _vec(phi=-1.0), _vec(phi=0.0)])
+    assert np.all(np.isnan(out.thrust[:2])) and np.all(np.isnan(out.stations.M[:2]))
+    assert np.all((np.asarray(out.regime[:2]) & int(Regime.NEGATIVE_FUEL)) != 0)
     valid = np.asarray(out.valid)  # the property on the (numpy-leaved) result
-    assert valid[0] and not valid[1]
+    assert not valid[0] and not valid[1]
+    # phi = 0 (no heat addition) stays a valid point
+    assert valid[2] and np.isfinite(out.thrust[2])
+    assert (int(out.regime[2]) & int(Regime.NEGATIVE_FUEL)) == 0
 
 
 def test_random_points_invariants_and_oracle():

@@ -188,6 +188,9 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     supersonic_inf = M_inf > 1.0
     M_inf = double_where(supersonic_inf, M_inf, 8.0)
     regime = flag(~finite, Regime.NONFINITE_INPUT) | flag(~supersonic_inf, Regime.SUBSONIC)
+    # phi < 0 is heat removal: small negative values would give finite, plausible-looking
+    # numbers, large ones fall off the Rayleigh branch; either way the point is outside the model.
+    regime = regime | flag(phi < 0.0, Regime.NEGATIVE_FUEL)
 
     R = units.R_AIR
     cp = gamma * R / (gamma - 1.0)
@@ -267,7 +270,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     ok4 = ratio4 <= 1.0
     regime = regime | flag(~ok4, Regime.THERMAL_CHOKING)
     # Below (gamma^2-1)/gamma^2 the supersonic branch has M -> inf; reachable only with heat
-    # removal (phi < 0 inside jit): NaN without a dedicated flag (see docs/propulsion.md).
+    # removal (phi < 0 inside jit), which is flagged NEGATIVE_FUEL above.
     on_branch = ratio4 > (gamma * gamma - 1.0) / (gamma * gamma)
     ok4s = ok4 & on_branch
     r4s = double_where(ok4s, ratio4, 0.5 * (1.0 + (gamma * gamma - 1.0) / (gamma * gamma)))
