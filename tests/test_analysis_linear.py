@@ -123,3 +123,18 @@ def test_fd_check_is_opt_in(setup):
     assert np.isnan(float(plain.fd_max_rel_diff))
     np.testing.assert_array_equal(np.asarray(plain.A), np.asarray(ss.A))
     np.testing.assert_array_equal(np.asarray(plain.B), np.asarray(ss.B))
+
+
+def test_sort_roots_is_stable_under_last_bit_differences_in_a_pair():
+    """A conjugate pair whose real parts differ in the last bits keeps one order (the FPM's
+    delta_e -> V zeros swapped under a 1-ulp change of A with an exact sort key)."""
+    from jaxhsv.analysis._linear import sort_roots
+
+    re = -0.3
+    a = np.array([re + 2j, np.nextafter(re, 0.0) - 2j, 1.5 + 0j, -4.0 + 0j])
+    b = np.array([np.nextafter(re, 0.0) + 2j, re - 2j, -4.0 + 0j, 1.5 + 0j])
+    sa, sb = sort_roots(a), sort_roots(b)
+    np.testing.assert_array_equal(sa.imag, [0.0, -2.0, 2.0, 0.0])
+    np.testing.assert_array_equal(sa.imag, sb.imag)
+    np.testing.assert_allclose(sa, sb, rtol=1e-15)
+    assert sort_roots(np.array([])).size == 0

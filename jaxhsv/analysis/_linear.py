@@ -150,6 +150,21 @@ def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = Fa
                       states=state_names(model.n_modes))
 
 
+def sort_roots(z) -> np.ndarray:
+    """Roots ordered by real part (descending), then imaginary part (ascending).
+
+    Real parts equal to 1e-9 of the largest magnitude count as equal: the two members of a
+    conjugate pair often differ in their last bits (an eigensolver's or alpha/beta division's
+    rounding), and an exact sort key then lets a 1-ulp change in A swap the pair's order.
+    """
+    z = np.asarray(z)
+    if z.size == 0:
+        return z
+    tol = 1e-9 * max(float(np.max(np.abs(z))), 1e-300)
+    key = np.round(z.real / tol)
+    return z[np.lexsort((z.imag, -key))]
+
+
 def poles(ss: StateSpace) -> np.ndarray:
     """Eigenvalues of A [1/s], complex, sorted by real part (descending).
 
@@ -159,8 +174,7 @@ def poles(ss: StateSpace) -> np.ndarray:
     Returns:
         Complex NumPy array (n,).
     """
-    ev = np.linalg.eigvals(np.asarray(ss.A, dtype=float))
-    return ev[np.lexsort((ev.imag, -ev.real))]
+    return sort_roots(np.linalg.eigvals(np.asarray(ss.A, dtype=float)))
 
 
 def _index(names, key, what):
@@ -211,7 +225,7 @@ def transmission_zeros(ss: StateSpace, input="delta_e", output="V") -> np.ndarra
     finite = np.abs(beta) > 1e-12 * np.maximum(np.abs(alpha), 1.0)
     z = alpha[finite] / beta[finite]
     z = z[np.abs(z) < 1e8]
-    return z[np.lexsort((z.imag, -z.real))]
+    return sort_roots(z)
 
 
 def _balance_scale(A):
@@ -316,8 +330,7 @@ def classify_modes(ss: StateSpace) -> list[Mode]:
     assign = _fix_pairs(assign, lam, G, order)
     modes = []
     for k in order:
-        ev = lam[assign[k]]
-        ev = ev[np.lexsort((ev.imag, -ev.real))]
+        ev = sort_roots(lam[assign[k]])
         modes.append(_mode(k, ev, P[:, assign[k]], names))
     return modes
 
