@@ -11,7 +11,7 @@ then a persistent-cache hit like any other.
 ``exported(fn, name)`` wraps ``fn(*args)`` (arguments are pytrees, e.g. an ``eqx.Module`` and
 arrays). When a store directory is set (``enable(path)``; the CLI does this under its cache
 directory) and every argument is concrete, the call is served from ``<store>/<name>-<key>.jaxexp``,
-written atomically the first time. Otherwise, and whenever anything about the call cannot be
+written atomically the first time (with the outputs' pickled tree structure beside it). Otherwise, and whenever anything about the call cannot be
 keyed safely, it is an ordinary ``equinox.filter_jit`` call: same program, same numbers.
 
 The key covers everything the traced program depends on besides the array *values*: the
@@ -107,18 +107,23 @@ def _write_atomic(path: str, data: bytes) -> None:
         raise
 
 
-def exported(fn, name: str | None = None):
-    """``eqx.filter_jit(fn)``, served from the on-disk store when it is enabled (module doc)."""
+def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
+    """``eqx.filter_jit(fn)``, served from the on-disk store when it is enabled (module doc).
+
+    ``inline_under_trace``: with traced arguments call ``fn`` itself (as ``jaxhsv._jit``'s
+    ``top_filter_jit`` does) instead of a nested jit.
+    """
     name = name or fn.__name__
     jitted = eqx.filter_jit(fn)
     memo: dict = {}
 
     @functools.wraps(fn)
     def wrapper(*args):
-        if _STORE is None:
-            return jitted(*args)
         leaves_all, treedef = jax.tree_util.tree_flatten(args)
-        if any(isinstance(x, jax.core.Tracer) for x in leaves_all):
+        traced = any(isinstance(x, jax.core.Tracer) for x in leaves_all)
+        if traced and inline_under_trace:
+            return fn(*args)
+        if _STORE is None or traced:
             return jitted(*args)
         is_arr = [eqx.is_array(x) for x in leaves_all]
         leaves = [x for x, a in zip(leaves_all, is_arr) if a]
@@ -128,10 +133,19 @@ def exported(fn, name: str | None = None):
             return jitted(*args)
         call = memo.get(key)
         if call is None:
-            exp = _load_or_export(name, key, fn, treedef, is_arr, statics, leaves)
-            # One jit around the call: ``exp.call`` on concrete arrays dispatches as a primitive
-            # whose cache missed again on the second call here (two loads of one executable).
-            call = memo[key] = jax.jit(exp.call)
+            try:
+                exp, out_tree = _load_or_export(name, key, fn, treedef, is_arr, statics, leaves)
+            except Exception:  # not exportable (e.g. a custom call jax.export refuses): plain jit
+                call = memo[key] = False
+            else:
+                # One jit around the call: ``exp.call`` on concrete arrays dispatches as a
+                # primitive whose cache missed again on the second call (two executable loads).
+                run = jax.jit(exp.call)
+                call = memo[key] = lambda *a, _r=run, _t=out_tree: jax.tree_util.tree_unflatten(
+                    _t, _r(*a)
+                )
+        if call is False:
+            return jitted(*args)
         # Committed inputs every time: jit keys its executables on committed-ness, and the
         # first trim step's (x, u) are uncommitted where later ones are not (one more load).
         return call(*jax.device_put(leaves, _device(leaves)))
@@ -147,25 +161,83 @@ def _device(leaves):
     return jax.devices()[0]
 
 
+def _missing():
+    from equinox._module._flatten import MISSING
+
+    return MISSING
+
+
+def _register_pickling() -> None:
+    """Pickle equinox's MISSING sentinel as the singleton (its unflatten checks identity)."""
+    import copyreg
+
+    try:
+        from equinox._module._flatten import _Missing
+    except ImportError:  # equinox moved it: the round-trip check below then refuses the tree
+        return
+    copyreg.pickle(_Missing, lambda _: (_missing, ()))
+
+
+class _Unsupported(Exception):
+    pass
+
+
+def _tree_round_trips(tree) -> bytes | None:
+    import pickle
+
+    try:
+        data = pickle.dumps(tree)
+        back = pickle.loads(data)
+        back.unflatten([0] * back.num_leaves)
+        return data if back == tree else None
+    except Exception:
+        return None
+
+
 def _load_or_export(name, key, fn, treedef, is_arr, statics, leaves):
+    """(exported program of the flat leaves -> flat outputs, the outputs' tree structure).
+
+    The program returns the outputs' leaves and their ``PyTreeDef`` is pickled beside it (jax's
+    own serialisation refuses pytree node types it has not been told about, such as our
+    modules). A structure that does not survive a pickle round trip is recorded as unsupported
+    (an empty ``.tree`` file): that function then runs as a plain jit in every process.
+    """
+    import pickle
+
     from jax import export
 
+    _register_pickling()
     path = os.path.join(_STORE, f"{name}-{key}.jaxexp")
-    if os.path.exists(path):
+    tree_path = path + ".tree"
+    if os.path.exists(tree_path) and os.path.getsize(tree_path) == 0:
+        raise _Unsupported(name)
+    if os.path.exists(path) and os.path.exists(tree_path):
         try:
+            with open(tree_path, "rb") as f:
+                out_tree = pickle.load(f)
             with open(path, "rb") as f:
-                return export.deserialize(bytearray(f.read()))
+                return export.deserialize(bytearray(f.read())), out_tree
         except Exception:  # a truncated or foreign file: rebuild it below
             pass
+
+    out_tree = []
 
     def flat(*arrays):
         it = iter(arrays)
         full = [next(it) if a else s for a, s in zip(is_arr, statics)]
-        return fn(*jax.tree_util.tree_unflatten(treedef, full))
+        out, tree = jax.tree_util.tree_flatten(fn(*jax.tree_util.tree_unflatten(treedef, full)))
+        out_tree.append(tree)
+        return out
 
     exp = export.export(jax.jit(flat))(*leaves)
+    tree = out_tree[-1]
+    data = _tree_round_trips(tree)
     try:
+        if data is None:
+            _write_atomic(tree_path, b"")
+            raise _Unsupported(name)
+        _write_atomic(tree_path, data)
         _write_atomic(path, bytes(exp.serialize()))
     except OSError:
         pass  # a read-only store still gives the exported program for this process
-    return exp
+    return exp, tree

@@ -38,7 +38,8 @@ def test_exported_equals_jit_and_is_written_once(store):
     for a, b in zip(ref, got):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
     files = sorted(os.listdir(store))
-    assert len(files) == 1 and files[0].startswith("test_kernel-")
+    assert len(files) == 2 and files[0].startswith("test_kernel-")
+    assert files[1] == files[0] + ".tree"
     mtime = os.path.getmtime(store / files[0])
     kernel(model, x + 1e-3, u)  # other values, same structure: same stored program
     assert sorted(os.listdir(store)) == files and os.path.getmtime(store / files[0]) == mtime
@@ -55,7 +56,7 @@ def test_other_shapes_or_statics_get_other_keys(store):
     np.testing.assert_allclose(k(jnp.ones(3), 2), 2.0)
     np.testing.assert_allclose(k(jnp.ones(4), 2), 2.0)
     np.testing.assert_allclose(k(jnp.ones(3), 5), 5.0)  # a static int in the key, not baked wrong
-    assert len(os.listdir(store)) == 3
+    assert len([f for f in os.listdir(store) if f.endswith(".jaxexp")]) == 3
 
 
 def test_address_in_statics_falls_back_to_jit(store):
@@ -77,7 +78,7 @@ def test_tracer_arguments_use_the_plain_function(store):
 def test_corrupt_file_is_rebuilt(store):
     k = _aot.exported(lambda a: a * 3.0, "corrupt")
     k(jnp.ones(2))
-    (name,) = os.listdir(store)
+    (name,) = [f for f in os.listdir(store) if f.endswith(".jaxexp")]
     (store / name).write_bytes(b"not a program")
     k2 = _aot.exported(lambda a: a * 3.0, "corrupt")  # a fresh process's view: no memo
     np.testing.assert_allclose(k2(jnp.ones(2)), 3.0)
@@ -125,3 +126,31 @@ def test_second_process_does_not_trace_the_model(tmp_path):
     assert int(runs[0].stdout.split()[-1]) >= 1  # first process traced the model
     assert int(runs[1].stdout.split()[-1]) == 0  # second process did not
     np.testing.assert_array_equal(np.load(tmp_path / "A1.npy"), np.load(tmp_path / "A2.npy"))
+
+
+def test_module_outputs_round_trip_and_equal_the_jit(store):
+    """The physics model's vehicle precompute returns equinox modules: their tree structure is
+    stored beside the program and the stored path gives the jit's arrays exactly."""
+    from jaxhsv.models import fpm
+    from jaxhsv.vehicle import calibrated_vehicle
+
+    v = calibrated_vehicle()
+    ref = fpm._build.jitted(v)
+    got = fpm._build(v)
+    assert jax.tree_util.tree_structure(got) == jax.tree_util.tree_structure(ref)
+    for a, b in zip(jax.tree_util.tree_leaves(ref), jax.tree_util.tree_leaves(got)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    trees = [f for f in os.listdir(store) if f.startswith("fpm_build-") and f.endswith(".tree")]
+    assert len(trees) == 1 and os.path.getsize(store / trees[0]) > 0
+
+
+def test_structure_that_does_not_pickle_is_recorded_unsupported(store, monkeypatch):
+    monkeypatch.setattr(_aot, "_tree_round_trips", lambda tree: None)
+    k = _aot.exported(lambda a: (a, a + 1.0), "nopickle")
+    out = k(jnp.ones(2))
+    np.testing.assert_allclose(out[1], 2.0)
+    (tree,) = [f for f in os.listdir(store) if f.endswith(".tree")]
+    assert os.path.getsize(store / tree) == 0  # marker: later processes go straight to jit
+    assert not [f for f in os.listdir(store) if f.endswith(".jaxexp")]
+    k2 = _aot.exported(lambda a: (a, a + 1.0), "nopickle")
+    np.testing.assert_allclose(k2(jnp.ones(2))[0], 1.0)

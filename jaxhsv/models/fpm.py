@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _paper, gas, units
+from .. import _aot, _paper, gas, units
 from .._jit import top_filter_jit
 from .._results import INVALID, Regime, flag
 from .._safe import double_where
@@ -309,13 +309,17 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
 _core_jit = top_filter_jit(_forces_core)
 
 
-@top_filter_jit
-def _build(vehicle):
+def _build_impl(vehicle):
     """Modes and precomputed surfaces of a vehicle (one compiled program per vehicle options)."""
     from ..structure import modes
 
     md = modes(vehicle.beam, 3)
     return md, build_surfaces(vehicle, md)
+
+
+# Inlined under a trace (gradients w.r.t. the vehicle); with concrete input served from the
+# CLI's program store when it is on (jaxhsv._aot), else one compiled program.
+_build = _aot.exported(_build_impl, "fpm_build", inline_under_trace=True)
 
 
 def _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
