@@ -158,7 +158,7 @@ def _device(leaves):
     for x in leaves:
         if isinstance(x, jax.Array) and getattr(x, "committed", False):
             return next(iter(x.devices()))
-    return jax.devices()[0]
+    return jax.local_devices()[0]  # this process's (jax.devices() is global under jax.distributed)
 
 
 def _missing():
