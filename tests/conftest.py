@@ -17,7 +17,7 @@ if _cache.lower() == "off":
 else:
     os.environ.setdefault("JAXHSV_CACHE_DIR", _cache)  # read by the CLI (jaxhsv.cli)
 
-import jaxhsv  # noqa: E402,F401  (applies its XLA compile flag before any backend starts)
+import jaxhsv  # noqa: E402,F401,I001  (applies its XLA compile flag before any backend starts)
 import jax  # noqa: E402
 
 
