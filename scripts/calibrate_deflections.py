@@ -77,6 +77,7 @@ from jaxhsv.models.fpm import PhysicsModel  # noqa: E402
 from jaxhsv.structure import (  # noqa: E402
     OMEGA_PAPER,
     Beam,
+    beam_from_record,
     eta_to_paper,
     mass_distribution,
     modes,
@@ -588,17 +589,7 @@ def main(argv=None):
             if key == "shipped":  # check: must give back the calibrated parameters
                 beam = setup.veh.beam
             else:
-                b = data["cases"][key]["beam"]
-                beam = Beam(
-                    b["length"],
-                    b["mass_per_length"],
-                    b["ei"],
-                    mass_shape=b["mass_shape"],
-                    ei_shape=b["ei_shape"],
-                    point_positions=b["point_positions"],
-                    point_masses=b["point_masses"],
-                    n_basis=b["n_basis"],
-                )
+                beam = beam_from_record(data["cases"][key]["beam"])
             j = joint_trim_kept(setup, beam)
             j["seconds"] = round(time.perf_counter() - t1, 1)
             data["trim_kept"][key] = j

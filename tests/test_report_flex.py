@@ -150,7 +150,7 @@ def test_static_solve_equals_full_trim_and_stored_case_reproduces():
     import jax.numpy as jnp
 
     from jaxhsv.models.fpm import PhysicsModel
-    from jaxhsv.structure import Beam, modes
+    from jaxhsv.structure import beam_from_record, modes
 
     cd = _script("calibrate_deflections")
     setup = cd.Setup()
@@ -165,17 +165,7 @@ def test_static_solve_equals_full_trim_and_stored_case_reproduces():
     # 2) a stored optimum, rebuilt from its stored beam, gives its stored numbers
     study = _load(_flex.DEFLECTION_STUDY)
     c = study["cases"]["R=10,P=0.7,max_dtau1"]
-    b = c["beam"]
-    beam = Beam(
-        b["length"],
-        b["mass_per_length"],
-        b["ei"],
-        mass_shape=b["mass_shape"],
-        ei_shape=b["ei_shape"],
-        point_positions=b["point_positions"],
-        point_masses=b["point_masses"],
-        n_basis=b["n_basis"],
-    )
+    beam = beam_from_record(c["beam"])
     np.testing.assert_allclose(np.asarray(modes(beam).omega), _paper.OMEGA, rtol=1e-9)
     _, dt, _ = setup.static(beam)
     np.testing.assert_allclose(np.degrees(np.asarray(dt)), c["static_dtau_deg"], rtol=1e-6)

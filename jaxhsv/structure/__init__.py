@@ -12,6 +12,7 @@ from ._beam import (
     M_TOTAL_PARKER as M_TOTAL_PARKER,
     OMEGA_PAPER as OMEGA_PAPER,
     Beam as Beam,
+    beam_from_record as beam_from_record,
     calibrated_beam as calibrated_beam,
     literature_beam as literature_beam,
     literature_ei as literature_ei,

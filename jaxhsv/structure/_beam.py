@@ -186,13 +186,10 @@ def literature_beam(n_basis: int = 12) -> Beam:
 CALIBRATION_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "calibrated_beam.json")
 
 
-def load_beam(path) -> Beam:
-    """Build a :class:`Beam` from a calibration JSON file (keys as written by
-    ``scripts/calibrate_beam.py``: ``beam`` -> length, mass_per_length, ei, mass_shape, ei_shape,
-    point_positions, point_masses, n_basis)."""
-    with open(path) as f:
-        data = json.load(f)
-    p = data["beam"]
+def beam_from_record(p: dict) -> Beam:
+    """A :class:`Beam` from its JSON record (keys length, mass_per_length, ei, mass_shape,
+    ei_shape, point_positions, point_masses, n_basis, as ``scripts/calibrate_beam.py`` and
+    ``scripts/calibrate_deflections.py`` write them)."""
     return Beam(
         p["length"],
         p["mass_per_length"],
@@ -203,6 +200,14 @@ def load_beam(path) -> Beam:
         point_masses=tuple(p["point_masses"]),
         n_basis=int(p["n_basis"]),
     )
+
+
+def load_beam(path) -> Beam:
+    """Build a :class:`Beam` from a calibration JSON file (its ``beam`` record, see
+    :func:`beam_from_record`)."""
+    with open(path) as f:
+        data = json.load(f)
+    return beam_from_record(data["beam"])
 
 
 def calibrated_beam() -> Beam:
