@@ -537,6 +537,16 @@ def generate_to_file(
     n_skip = n_comp = n_bad = n_comp_samples = 0
     t0 = time.perf_counter()
     done = 0
+
+    def stats():  # this process's counts, for its marker file (read by process 0)
+        return {
+            "computed": n_comp,
+            "skipped": n_skip,
+            "n_invalid": n_bad,
+            "samples_computed": n_comp_samples,
+            "n_devices": len(runner.devices),
+        }
+
     with dist.Marker(pdir, group, run_id, "database") as marker:
         for i, (start, stop) in enumerate(bounds):
             if not group.owns(i):
@@ -568,22 +578,10 @@ def generate_to_file(
             n_comp_samples += stop - start
             done += stop - start
             bar.update(done, stop - start)
-            marker.stats = {
-                "computed": n_comp,
-                "skipped": n_skip,
-                "n_invalid": n_bad,
-                "samples_computed": n_comp_samples,
-                "n_devices": len(runner.devices),
-            }
+            marker.stats = stats()
             if callback is not None:
                 callback(i, len(bounds))
-        marker.stats = {
-            "computed": n_comp,
-            "skipped": n_skip,
-            "n_invalid": n_bad,
-            "samples_computed": n_comp_samples,
-            "n_devices": len(runner.devices),
-        }
+        marker.stats = stats()
         # Leave jax.distributed before the marker says done: once it does, process 0 may
         # finish and take the coordination service with it.
         group.disconnect()
