@@ -6,9 +6,20 @@ first-order change of the short-period and long-period (phugoid) eigenvalues,
     d lambda / d ln p = p * (w^H (dA/dp) v) / (w^H v)      (left/right eigenvectors w, v of A),
 
 where dA/dp is the exact derivative of the linearisation *through the trim* (the trim moves
-with p: implicit function theorem via ``lax.custom_root``; A = jax.jacfwd of the equations of
-motion at the moved trim). One ``jax.jvp`` program is compiled once and run once per parameter
-(the tangent is an input). The last column, -Re(lambda) / (d Re lambda / d ln p), is the
+with p). The implicit function theorem is applied by hand at the converged trim, so the solver
+loop is never differentiated: with H(p, x, u) = (xdot, A, B) (``eom_jacobian``, A, B by
+``jax.jacfwd``) and the trim residual xdot[rows] = 0 in the unknowns z = (alpha, delta_e, phi,
+eta),
+
+    dz = -(A[rows] Px + B[rows] Pu)^-1 (d xdot / dp . t)[rows],
+    dA = (dA/dp) t + (dA/dx) Px dz + (dA/du) Pu dz,
+
+both from one compiled program, ``jax.jvp`` of H with respect to (p, x, u), run twice per
+parameter (tangents (t, 0, 0) and (0, Px dz, Pu dz)). (The residual's row scaling drops out:
+its derivative multiplies xdot[rows] = 0.) Before issue 10 this script differentiated
+``trim`` itself (``lax.custom_root``): the same numbers (every sensitivity within 1.7e-8
+relative, the structurally zero ones within 2e-14 absolute, checked when the change was made),
+but its first call took 106 s against 46 s now (compile-dominated, load ~1.5). The last column, -Re(lambda) / (d Re lambda / d ln p), is the
 first-order relative change of p that would put the mode on the imaginary axis (only a guide:
 the sensitivity is linear, the eigenvalue is not).
 
@@ -32,6 +43,8 @@ import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
 from jaxhsv.analysis import classify_modes, linearize, trim  # noqa: E402
+from jaxhsv.analysis._trim import _residual_scale, _unknown_maps  # noqa: E402
+from jaxhsv.dynamics._eom import eom_jacobian  # noqa: E402
 from jaxhsv.models.fpm import PhysicsModel  # noqa: E402
 from jaxhsv.vehicle import calibrated_vehicle  # noqa: E402
 
@@ -50,10 +63,9 @@ def main(argv=None):
     veh0 = calibrated_vehicle()
     params, static = eqx.partition(veh0, eqx.is_inexact_array)
 
-    def A_of(p):
-        m = PhysicsModel(eqx.combine(p, static))
-        tr = trim(m, mach=8.0, altitude=85000.0)
-        return linearize(m, tr).A, tr.result
+    def H(p, x, u):
+        xdot, A_, B_, _ = eom_jacobian(PhysicsModel(eqx.combine(p, static)), x, u)
+        return xdot, A_, B_
 
     model = PhysicsModel(veh0)
     tr0 = trim(model, mach=8.0, altitude=85000.0, throw=True)
@@ -68,7 +80,22 @@ def main(argv=None):
 
     sp_i, sp = pick(max(modes["short_period"].eigenvalues, key=lambda e: e.real))
     ph_i, ph = pick(max(modes["phugoid"].eigenvalues, key=lambda e: e.imag))
-    jvp = jax.jit(lambda p, t: jax.jvp(lambda q: A_of(q)[0], (p,), (t,))[1])
+    dH = jax.jit(lambda p, x, u, tp, tx, tu: jax.jvp(H, (p, x, u), (tp, tx, tu))[1])
+    n = model.n_modes
+    _, res_rows = _residual_scale(model, tr0.V, jnp.float64)
+    Px, Pu = _unknown_maps(n)
+    x0, u0 = tr0.x, tr0.u
+    Jz = np.asarray(tr0.A)[res_rows] @ Px + np.asarray(tr0.B)[res_rows] @ Pu  # d xdot[rows] / dz
+    zx, zu = jnp.zeros_like(x0), jnp.zeros_like(u0)
+
+    def jvp(p, t):
+        """dA . t through the moved trim (module docstring)."""
+        dxdot, dA_p, _ = dH(p, x0, u0, t, zx, zu)
+        dz = -np.linalg.solve(Jz, np.asarray(dxdot)[res_rows])
+        _, dA_z, _ = dH(p, x0, u0, jax.tree_util.tree_map(jnp.zeros_like, t),
+                        jnp.asarray(Px @ dz), jnp.asarray(Pu @ dz))
+        return np.asarray(dA_p) + np.asarray(dA_z)
+
     leaves, treedef = jax.tree_util.tree_flatten(params)
     names = _leaf_names(params)
     rows = []
@@ -98,7 +125,7 @@ def main(argv=None):
     print(f"short-period root {sp.real:+.6g}{sp.imag:+.4g}j; phugoid {ph.real:+.4g}"
           f"{ph.imag:+.6g}j ({'unstable' if ph.real > 0 else 'stable'}, "
           f"|Re| / |lambda| = {abs(ph.real) / abs(ph):.2g})")
-    print(f"{len(rows)} parameters; compile + first call and {len(rows)} jvp runs "
+    print(f"{len(rows)} parameters; compile + first call and {2 * len(rows)} jvp runs "
           f"{t2 - t1:.1f} s (setup {t1 - t0:.1f} s)")
     for label in ("phugoid", "short_period"):
         key = f"{label}_dRe_dlnp"
