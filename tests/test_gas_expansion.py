@@ -237,3 +237,20 @@ def test_inverse_pm_step_count_is_converged(monkeypatch):
             monkeypatch.setattr(P, "_PM_ITERS", n)
             out[n] = np.asarray(jax.jit(lambda a, gg: P._inverse_pm_solve(a, gg))(nu, g))
         np.testing.assert_allclose(out[n0], out[40], rtol=1e-14)
+
+
+def test_area_ratio_step_count_is_converged(monkeypatch):
+    # the fixed Newton step count of the area-ratio inverse gives the converged root: compare
+    # with 30 steps (relative 1e-14 away from the sonic point, where the conditioning is
+    # eps/(M - 1))
+    import jaxhsv.gas._isentropic as I
+
+    rng = np.random.default_rng(11)
+    A = jnp.asarray(np.exp(rng.uniform(np.log(1.01), np.log(1e8), 600)))
+    for g in (1.05, 1.4, 5 / 3):
+        n0 = I._N_AREA
+        out = {}
+        for n in (n0, 30):
+            monkeypatch.setattr(I, "_N_AREA", n)
+            out[n] = np.asarray(jax.jit(lambda a, gg: I._solve_area_ratio(a, gg))(A, g))
+        np.testing.assert_allclose(out[n0], out[30], rtol=1e-14)

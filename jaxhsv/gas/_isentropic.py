@@ -73,6 +73,11 @@ def isentropic(M, gamma=1.4):
     return _isentropic(M, gamma)
 
 
+_N_AREA = 8  # Newton steps of the area-ratio inverse [ours]: from the start below, 6 steps agree
+# with 25 to 2e-15 (relative) for A/A* in [1.01, 1e8] and gamma in [1.05, 1.67]; nearer A/A* = 1
+# the problem itself is conditioned as eps/(M - 1) (checked by tests/test_gas_api.py).
+
+
 def _solve_area_ratio(A, gamma):
     """Supersonic root of A/A*(M) = A by Newton on g(x) = log(A/A*) with x = log M [ours].
 
@@ -81,26 +86,27 @@ def _solve_area_ratio(A, gamma):
     decrease monotonically to it. The start is x0 = min(x_quad, x_big): x_quad =
     sqrt((gamma+1) log A/2) from the curvature 4/(gamma+1) at M = 1 (a lower bound, because the
     curvature decreases) and x_big from the large-M asymptote A ~ ((gamma-1)/(gamma+1))^k M^(2k-1),
-    k = (gamma+1)/(2(gamma-1)) (an upper bound).
+    k = (gamma+1)/(2(gamma-1)) (an upper bound). In closed form, with e = expm1(2x) = M^2 - 1,
+    g = k log1p(b e/(1 + b)) - x and g' = e/(1 + b + b e) (both free of cancellation at M = 1,
+    where g = g' = 0): one expm1 and one log1p per step, unrolled into one fused kernel.
     """
     gm1 = gamma - 1.0
     gp1 = gamma + 1.0
     k = 0.5 * gp1 / gm1
+    b = 0.5 * gm1
     target = jnp.log(jnp.maximum(A, 1.0))
     x_quad = jnp.sqrt(0.5 * gp1 * target)
     x_big = (target - k * jnp.log(gm1 / gp1)) / (2.0 * k - 1.0)
     x0 = jnp.minimum(x_quad, x_big)
     tiny = jnp.finfo(A.dtype).tiny
 
-    def g(x):
-        return jnp.log(_area_ratio(jnp.exp(x), gamma))
-
     def body(_, x):
-        gx, dg = jax.jvp(g, (x,), (jnp.ones_like(x),))
-        step = (gx - target) / jnp.maximum(dg, tiny)
-        return jnp.maximum(x - step, 0.0)
+        e = jnp.expm1(2.0 * x)
+        g = k * jnp.log1p(b * e / (1.0 + b)) - x
+        dg = e / (1.0 + b + b * e)
+        return jnp.maximum(x - (g - target) / jnp.maximum(dg, tiny), 0.0)
 
-    return jnp.exp(jax.lax.fori_loop(0, 25, body, x0))
+    return jnp.exp(jax.lax.fori_loop(0, _N_AREA, body, x0, unroll=True))
 
 
 _mach_from_area_ratio = implicit_inverse(_area_ratio, _solve_area_ratio)

@@ -101,25 +101,27 @@ class ChebTable(eqx.Module):
 
     def __call__(self, xi):
         """(phi, phi') at xi (n,) -> two (n, 3) arrays."""
-        v = chebyshev_T(2.0 * (xi - self.a) / (self.b - self.a) - 1.0,
-                        self.coeffs.shape[0]) @ self.coeffs
+        v = chebyshev_sum(2.0 * (xi - self.a) / (self.b - self.a) - 1.0, self.coeffs)
         return v[..., :3], v[..., 3:]
 
 
-def chebyshev_T(u, K):
-    """T_0..T_{K-1} at u (n,) -> (n, K), u clipped to [-1, 1].
+def chebyshev_sum(u, coeffs):
+    """sum_m coeffs[m] T_m(u) at u (n,) -> (n, k), u clipped to [-1, 1].
 
-    Built by doubling, T_{m+i} = 2 T_m T_i - T_{m-i} (i = 1..m), so the whole table is
-    log2(K) vectorised steps instead of a K-step scalar recurrence: the same few flops per
-    entry, but a graph whose size does not grow with K (the unrolled recurrence cost 3 s of XLA
-    compile in the trim's Jacobian; issue 10). Errors stay at the recurrence's level (|T| <= 1).
+    T_m by the three-term recurrence, each term added as it is formed: every intermediate has
+    the shape of ``u``, so XLA fuses the whole sum into one elementwise kernel that computes
+    each T_m once per point. (Forming the table T_0..T_{K-1} as one (n, K) array first, by
+    concatenation, was fused by XLA:CPU into a kernel that recomputed the recurrence for every
+    entry: 37 % of the vmapped model's run time; issue 10.) Errors stay at the recurrence's
+    level (|T| <= 1).
     """
     u = jnp.clip(u, -1.0, 1.0)[..., None]
-    T = jnp.concatenate([jnp.ones_like(u), u], axis=-1)  # T_0, T_1
-    while T.shape[-1] < K:
-        m = T.shape[-1] - 1
-        T = jnp.concatenate([T, 2.0 * T[..., m:m + 1] * T[..., 1:] - T[..., m - 1::-1]], axis=-1)
-    return T[..., :K]
+    t0, t1 = jnp.ones_like(u), u
+    out = coeffs[0] + coeffs[1] * t1
+    for m in range(2, coeffs.shape[0]):
+        t0, t1 = t1, 2.0 * u * t1 - t0
+        out = out + coeffs[m] * t1
+    return out
 
 
 class FlatPanels(eqx.Module):
