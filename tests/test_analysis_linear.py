@@ -138,3 +138,25 @@ def test_sort_roots_is_stable_under_last_bit_differences_in_a_pair():
     np.testing.assert_array_equal(sa.imag, sb.imag)
     np.testing.assert_allclose(sa, sb, rtol=1e-15)
     assert sort_roots(np.array([])).size == 0
+
+
+def test_fd_check_from_the_kernel_equals_the_traced_program(setup):
+    """check=True with concrete inputs takes its central differences from the shared compiled
+    kernel (no second program, issue 10); the traced path (one vmapped program, used under
+    transformations) gives the same number to rounding, and a wrong A is caught by both."""
+    import jax
+
+    from jaxhsv.analysis._linear import _fd_check, _fd_check_kernel, _fd_steps
+
+    m, r, ss = setup
+    steps = jnp.asarray(_fd_steps(np.asarray(r.x), np.asarray(r.u), jnp.float64))
+    eager = float(_fd_check_kernel(m, ss.x0, ss.u0, ss.A, ss.B, steps))
+    traced = float(_fd_check(m, ss.x0, ss.u0, ss.A, ss.B, steps))
+    assert eager == float(ss.fd_max_rel_diff)
+    assert eager < 1e-6 and abs(eager - traced) < 1e-9
+    A_bad = ss.A.at[2, 1].multiply(1.01)
+    assert float(_fd_check_kernel(m, ss.x0, ss.u0, A_bad, ss.B, steps)) > 5e-3
+    assert float(_fd_check(m, ss.x0, ss.u0, A_bad, ss.B, steps)) > 5e-3
+    # under a transformation the traced path runs (and stays differentiable)
+    g = jax.grad(lambda x: linearize(m, x, r.u, check=True).fd_max_rel_diff)(r.x)
+    assert g.shape == r.x.shape

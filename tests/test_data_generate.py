@@ -249,3 +249,22 @@ def test_multi_device_bit_identical(tmp_path):
         res[nd] = np.load(out)
     for k in res[1].files:
         np.testing.assert_array_equal(res[1][k], res[4][k], err_msg=k)
+
+
+def test_short_calls_share_one_compiled_program():
+    """Chunks shorter than MIN_CHUNK are padded up to it, so a later short call of the same
+    model structure reuses the compiled program (the stored executable is not replaced) and
+    gives the same values; a different model structure gets its own program."""
+    from jaxhsv.data.generate import _PROGRAMS, MIN_CHUNK
+
+    d = table1(seed=11)
+    first = generate(ToyModel(), d, 100, chunk_size=100)
+    progs = dict(_PROGRAMS)
+    second = generate(ToyModel(), d, 700, chunk_size=700)
+    assert 100 < 700 < MIN_CHUNK
+    assert _PROGRAMS.keys() == progs.keys()
+    assert all(_PROGRAMS[k] is v for k, v in progs.items())  # reused, not recompiled
+    for k in first.keys():
+        np.testing.assert_array_equal(first[k], second[k][:100], err_msg=k)
+    generate(ToyModel(), d, 100, chunk_size=100, S=S * 1.0001)  # S is baked into the program
+    assert len(_PROGRAMS) == len(progs) + 1

@@ -64,30 +64,54 @@ def _fd_steps(x, u, dtype):
     scale[1:4] = 0.01  # alpha, Q, theta
     scale[5:n_x] = 0.01  # eta, eta_dot
     scale[n_x:] = 0.01  # delta_e, phi
-    z = np.concatenate([np.asarray(x, float), np.asarray(u, float)])
-    return eps ** (1.0 / 3.0) * np.maximum(np.abs(z), scale)
+    if is_concrete(x) and is_concrete(u):
+        z = np.concatenate([np.asarray(x, float), np.asarray(u, float)])
+        return eps ** (1.0 / 3.0) * np.maximum(np.abs(z), scale)
+    z = jax.lax.stop_gradient(jnp.concatenate([x, u]))  # traced: steps are not differentiated
+    return eps ** (1.0 / 3.0) * jnp.maximum(jnp.abs(z), jnp.asarray(scale, z.dtype))
 
 
 
+
+
+def _fd_rel(J, J_fd, xp=jnp):
+    """Largest elementwise relative difference of J_fd from J, with a floor from the row and
+    column magnitudes so structurally tiny entries do not dominate (ours)."""
+    row = xp.max(xp.abs(J), axis=1, keepdims=True)
+    col = xp.max(xp.abs(J), axis=0, keepdims=True)
+    floor = 1e-6 * xp.sqrt(row * col) + xp.finfo(J.dtype).tiny
+    return xp.max(xp.abs(J - J_fd) / xp.maximum(xp.abs(J), floor))
 
 
 @eqx.filter_jit
 def _fd_check(model, x0, u0, A, B, steps):
+    """Traced path (e.g. under a transformation): the central differences in one program."""
     f = lambda x, u: eom(model, x, u)
     n_x = x0.shape[0]
     z0 = jnp.concatenate([x0, u0])
     fz = lambda z: f(z[:n_x], z[n_x:])
     E = jnp.eye(n_x + 2, dtype=x0.dtype) * steps[None, :]
     cols = jax.vmap(lambda e: (fz(z0 + e) - fz(z0 - e)) / (2 * jnp.linalg.norm(e)))(E)
-    J_fd = cols.T
-    J = jnp.concatenate([A, B], axis=1)
-    # Elementwise relative difference with a floor from the row and column magnitudes, so
-    # structurally tiny entries do not dominate (ours).
-    row = jnp.max(jnp.abs(J), axis=1, keepdims=True)
-    col = jnp.max(jnp.abs(J), axis=0, keepdims=True)
-    floor = 1e-6 * jnp.sqrt(row * col) + jnp.finfo(x0.dtype).tiny
-    rel = jnp.max(jnp.abs(J - J_fd) / jnp.maximum(jnp.abs(J), floor))
-    return rel
+    return _fd_rel(jnp.concatenate([A, B], axis=1), cols.T)
+
+
+def _fd_check_kernel(model, x0, u0, A, B, steps):
+    """Concrete path: the same central differences from 2 (n_x + 2) calls of the shared
+    compiled kernel ``eom_jacobian_jit`` (its xdot output), so the check compiles nothing new
+    (issue 10: the cross-check used to be a second copy of the model, 13 s of compile)."""
+    n_x = x0.shape[0]
+    z0 = np.concatenate([np.asarray(x0), np.asarray(u0)])
+    steps = np.asarray(steps)
+    cols = []
+    for j in range(n_x + 2):
+        e = np.zeros_like(z0)
+        e[j] = steps[j]
+        fp, fm = (np.asarray(eom_jacobian_jit(model, jnp.asarray(z[:n_x]),
+                                              jnp.asarray(z[n_x:]))[0])
+                  for z in (z0 + e, z0 - e))
+        cols.append((fp - fm) / (2 * np.linalg.norm(e)))
+    J = np.concatenate([np.asarray(A), np.asarray(B)], axis=1)
+    return jnp.asarray(_fd_rel(J, np.stack(cols, axis=1), xp=np), x0.dtype)
 
 
 def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = False
@@ -100,7 +124,9 @@ def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = Fa
             (5 + 2 n_modes,), with ``u`` given.
         u: input (delta_e [rad], phi [-]) when ``operating_point`` is a state.
         check: also compute a central-difference Jacobian and report the largest relative
-            difference in ``fd_max_rel_diff`` (a second compiled program; default off).
+            difference in ``fd_max_rel_diff`` (default off; with concrete inputs it reuses the
+            compiled kernel, 2 (n_x + 2) evaluations; under a transformation it is a second
+            program).
 
     Returns:
         ``StateSpace`` with A = df/dx, B = df/du by ``jax.jacfwd`` (exact), outputs V [ft/s],
@@ -140,8 +166,10 @@ def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = Fa
         raise ValueError(f"u must have shape (2,); got {u0.shape}")
     _, A, B, _ = eom_jacobian_jit(model, x0, u0)
     if check:
-        steps = jnp.asarray(_fd_steps(np.asarray(x0), np.asarray(u0), dt), dt)
-        rel = _fd_check(model, x0, u0, A, B, steps)
+        steps = jnp.asarray(_fd_steps(x0, u0, dt), dt)
+        concrete = all(is_concrete(a) for a in (x0, u0, *jax.tree_util.tree_leaves(
+            eqx.filter(model, eqx.is_array))))
+        rel = (_fd_check_kernel if concrete else _fd_check)(model, x0, u0, A, B, steps)
     else:
         rel = jnp.asarray(jnp.nan, dt)
     C = jnp.asarray(_output_matrix(n_x), dt)

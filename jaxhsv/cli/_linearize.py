@@ -23,7 +23,7 @@ def add_parser(subparsers):
     p.add_argument("--output", default="V", help="output of the plotted zeros")
     p.add_argument("--check-fd", action="store_true",
                    help="also compare A, B with a central-difference Jacobian "
-                   "(fd_max_rel_diff; compiles a second program)")
+                   "(fd_max_rel_diff; 30 more calls of the compiled kernel, no new compile)")
     p.set_defaults(func=run)
 
 

@@ -63,6 +63,14 @@ INPUT_FIELDS = (
 _DESIGN_VARS = tuple(k for k in INPUT_FIELDS if k not in ("V", "Ma")) + ("speed",)
 
 _LANES = 8  # pad per-device shards to a multiple of this (ours; see _Runner)
+#: Smallest compiled chunk (ours, issue 10): shorter chunks are padded up to it, so the small
+#: calls of one program (the report's database, its fit-figure grids, tests) share one compiled
+#: chunk program per model structure instead of compiling one per length (an FPM chunk program
+#: is 5-7 s of compile; 2,048 FPM points run in about 20 ms).
+MIN_CHUNK = 2048
+
+#: Compiled chunk programs of this process, by everything that shapes them (see _Runner).
+_PROGRAMS: dict = {}
 
 # [parker] defaults, SPEC section 9, used when the model provides no reference quantities.
 DEFAULT_S = 17.0  # ft^2/ft
@@ -278,7 +286,7 @@ class _Runner:
         # that does not fill a SIMD vector with scalar code whose last-ulp rounding can differ
         # (measured: 50 samples on 1 vs 4 devices differed by 1 ulp in 3 of 200 values; with
         # shards that are multiples of 8 the results are bit-identical).
-        per = _LANES * math.ceil(int(chunk_size) / (nd * _LANES))
+        per = _LANES * math.ceil(max(int(chunk_size), MIN_CHUNK) / (nd * _LANES))
         self.chunk = int(per * nd)
         self.dtype = dtype
         self.speed_var = design.speed_variable
@@ -296,7 +304,15 @@ class _Runner:
         self._jit = jax.jit(
             chunk_fn, in_shardings=(self.repl, self.batch), out_shardings=self.batch
         )
-        self._compiled = None
+        leaves, tree = jax.tree_util.tree_flatten(params)
+        try:
+            self._key = (static, tree, tuple((a.shape, str(a.dtype)) for a in leaves),
+                         speed_var, float(S), float(c), float(zT), self.chunk, str(dtype),
+                         tuple(d.id for d in self.devices))
+            hash(self._key)
+        except TypeError:  # a static part that does not hash: compile for this runner only
+            self._key = None
+        self._compiled = _PROGRAMS.get(self._key) if self._key is not None else None
         self.compile_s = 0.0
 
     def _design_arrays(self, pts: dict, m: int):
@@ -320,6 +336,8 @@ class _Runner:
             t0 = time.perf_counter()
             self._compiled = self._jit.lower(self.params, x).compile()
             self.compile_s = time.perf_counter() - t0
+            if self._key is not None:
+                _PROGRAMS[self._key] = self._compiled
         out = self._compiled(self.params, x)
         return {k: np.asarray(v)[:m] for k, v in out.items()}
 
@@ -388,8 +406,9 @@ def generate(
         model: any ``jaxhsv.models.base.AbstractModel``.
         design: the sampling design (``jaxhsv.data.design``).
         n: number of samples (ignored for grid designs).
-        chunk_size: samples per chunk (the compiled call is padded up to a multiple of the
-            device count).
+        chunk_size: samples per chunk (the compiled call is padded up to a multiple of 8 per
+            device, and to at least `MIN_CHUNK` samples, so short calls share one compiled
+            program per model structure within a process; padding never changes a value).
         dtype: float32 or float64 (default: float64 if x64 is enabled, else float32).
         S, c_ref, z_T: reference quantities for the coefficients (see
             ``reference_quantities``) [ft^2/ft, ft, ft].

@@ -21,10 +21,52 @@ ETA_T7 = _paper.TABLE7["eta"]
 ETA_DOT_FLEX = tuple(_paper.TABLE1[f"eta_dot{i}"][1] for i in (1, 2, 3))
 
 
-def _sweep(vehicle, alphas, eta, eta_dot, **opts):
+#: Points per compiled sweep (ours): every sweep of these figures, and the trim point on
+#: Figure 6, is padded to a multiple of this, so one compiled program per vehicle-options set
+#: serves them all (issue 10: the report used to compile five sweep programs and a single-point
+#: one, about 25 s of its aero step).
+SWEEP_BUCKET = 32
+
+
+def _batched():
+    import equinox as eqx
+    import jax
+
+    global _BATCHED
+    if _BATCHED is None:
+        _BATCHED = eqx.filter_jit(
+            jax.vmap(lambda m, *a: m.forces(*a), in_axes=(None,) + (0,) * 8))
+    return _BATCHED
+
+
+_BATCHED = None
+
+
+def forces_at(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
+    """``model.forces`` at n points in one compiled call shared by every sweep.
+
+    Scalars and (3,) vectors broadcast against the others to n points; the batch is padded
+    (repeating the last point) to a multiple of `SWEEP_BUCKET`, so sweeps of different lengths
+    reuse one program per model structure. Returns `jaxhsv.models.base.Forces` whose arrays
+    have the leading axis n (NumPy).
+    """
     import jax
     import jax.numpy as jnp
 
+    scal = [np.asarray(v, float) for v in (V, h, alpha, Q, delta_e, phi)]
+    vec = [np.asarray(v, float) for v in (eta, eta_dot)]
+    n = max([a.size for a in scal] + [a.size // 3 for a in vec] + [1])
+    scal = [np.broadcast_to(a.reshape(-1), (n,)) for a in scal]
+    vec = [np.broadcast_to(a.reshape(-1, 3), (n, 3)) for a in vec]
+    m = SWEEP_BUCKET * -(-n // SWEEP_BUCKET)
+    pad = lambda a: jnp.asarray(np.concatenate([a, np.repeat(a[-1:], m - n, axis=0)]))
+    V, h, alpha, Q, delta_e, phi = (pad(a) for a in scal)
+    eta, eta_dot = (pad(a) for a in vec)
+    f = _batched()(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
+    return jax.tree_util.tree_map(lambda a: np.asarray(a)[:n], f)
+
+
+def _sweep(vehicle, alphas, eta, eta_dot, **opts):
     from ..atmosphere import us76
     from ..models.fpm import PhysicsModel
     from ..units import DEG
@@ -32,19 +74,14 @@ def _sweep(vehicle, alphas, eta, eta_dot, **opts):
 
     model = PhysicsModel(with_options(vehicle, **opts))
     V = MACH * float(us76(ALT_FT).a)
-
-    def one(a):
-        f = model.forces(
-            V, ALT_FT, a, 0.0, jnp.asarray(eta), jnp.asarray(eta_dot), DELTA_E_DEG * DEG, PHI
-        )
-        # steady-inviscid ("rigid") force of each surface (SURFACE_NAMES), to explain the drag
-        ex = f.extras
-        fx = ex.get("Fx_rigid", jnp.full((5,), jnp.nan))
-        fz = ex.get("Fz_rigid", jnp.full((5,), jnp.nan))
-        return f.L, f.D, f.T, f.regime, -fx * jnp.cos(a) - fz * jnp.sin(a)
-
-    L, D, T, reg, Ds = jax.jit(jax.vmap(one))(jnp.asarray(alphas))
-    return np.asarray(L), np.asarray(D), np.asarray(T), np.asarray(reg), np.asarray(Ds)
+    a = np.asarray(alphas, float)
+    f = forces_at(model, V, ALT_FT, a, 0.0, eta, eta_dot, DELTA_E_DEG * DEG, PHI)
+    # steady-inviscid ("rigid") force of each surface (SURFACE_NAMES), to explain the drag
+    ex = f.extras
+    fx = ex.get("Fx_rigid", np.full((a.size, 5), np.nan))
+    fz = ex.get("Fz_rigid", np.full((a.size, 5), np.nan))
+    Ds = -fx * np.cos(a)[:, None] - fz * np.sin(a)[:, None]
+    return f.L, f.D, f.T, f.regime, Ds
 
 
 def figure4_5_data(vehicle, alpha_deg=None):
@@ -210,9 +247,6 @@ def figure6_data(vehicle, dtau1_deg=None):
     by Phi2 . eta; reported). Returns dict with ``dtau1_deg``, ``dtau2_deg``, ``T`` [lbf/ft],
     ``mdot`` [slug/(s ft)], ``regime``.
     """
-    import jax
-    import jax.numpy as jnp
-
     from ..atmosphere import us76
     from ..models.fpm import PhysicsModel
     from ..units import DEG
@@ -222,21 +256,9 @@ def figure6_data(vehicle, dtau1_deg=None):
     Phi1 = np.asarray(model.modes.Phi1)
     etas = (d * DEG)[:, None] * Phi1[None, :] / (Phi1 @ Phi1)
     V = MACH * float(us76(ALT_FT).a)
-
-    def one(eta):
-        f = model.forces(
-            V,
-            ALT_FT,
-            _paper.TABLE7["alpha_deg"] * DEG,
-            0.0,
-            eta,
-            jnp.zeros(3),
-            DELTA_E_DEG * DEG,
-            PHI,
-        )
-        return f.T, f.extras["engine_mdot"], f.extras["dtau2"], f.regime
-
-    T, mdot, dt2, reg = jax.jit(jax.vmap(one))(jnp.asarray(etas))
+    f = forces_at(model, V, ALT_FT, _paper.TABLE7["alpha_deg"] * DEG, 0.0, etas, np.zeros(3),
+                  DELTA_E_DEG * DEG, PHI)
+    T, mdot, dt2, reg = f.T, f.extras["engine_mdot"], f.extras["dtau2"], f.regime
     return {
         "dtau1_deg": d,
         "dtau2_deg": np.asarray(dt2) / DEG,

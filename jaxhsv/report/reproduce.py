@@ -178,8 +178,11 @@ def _trim_point_on_figure6(ctx):
     eta = np.asarray(tr.eta)
     dt1 = float(modes(ctx.cache["vehicle"].beam).delta_tau(eta)[0])
     V = TABLE7["mach"] * float(us76(TABLE7["h"]).a)
-    f = fpm.forces(V, TABLE7["h"], tr.alpha, 0.0, eta, np.zeros_like(eta), tr.delta_e, tr.phi)
-    return (math.degrees(dt1), float(f.T))
+    from ..plotting.aero import forces_at  # the Figure 6 sweep's compiled program
+
+    f = forces_at(fpm, V, TABLE7["h"], tr.alpha, 0.0, eta, np.zeros_like(eta), tr.delta_e,
+                  tr.phi)
+    return (math.degrees(dt1), float(f.T[0]))
 
 
 def step_aero(ctx):
