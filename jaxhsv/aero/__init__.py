@@ -18,6 +18,7 @@ from ._quadrature import (
 )
 from ._viscous import (
     eckert_temperature as eckert_temperature,
+    panel_skin_friction as panel_skin_friction,
     skin_friction as skin_friction,
     sutherland_mu as sutherland_mu,
 )

@@ -46,5 +46,5 @@ def piston_increment(rho, a, v, normal):
     Returns:
         dp [psf], positive where the surface moves into the flow.
     """
-    vn = jnp.sum(v * normal, axis=-1)
+    vn = v[..., 0] * normal[..., 0] + v[..., 1] * normal[..., 1]  # no size-2 reduction kernel
     return rho * a * vn

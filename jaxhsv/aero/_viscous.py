@@ -5,6 +5,8 @@ The paper's eq. 18 prints T* = T[1 + M^2 + 0.58(T_w/T - 1)] (a misprint: the M^2
 state and the reference-state dynamic pressure, as SPEC 6.3 prescribes.
 """
 
+import math
+
 import jax.numpy as jnp
 
 from .. import units
@@ -24,7 +26,8 @@ def eckert_temperature(T_e, M_e, T_w):
 
 def sutherland_mu(T):
     """Sutherland viscosity [slug/(ft s)] at T [degR] (SPEC section 1 constants)."""
-    return (units.SUTHERLAND_MU_REF * (T / units.SUTHERLAND_T_REF) ** 1.5
+    t = T / units.SUTHERLAND_T_REF
+    return (units.SUTHERLAND_MU_REF * t * jnp.sqrt(t)  # t^1.5 without a pow
             * (units.SUTHERLAND_T_REF + units.SUTHERLAND_S) / (T + units.SUTHERLAND_S))
 
 
@@ -60,3 +63,35 @@ def skin_friction(p_e, T_e, M_e, V_e, s, T_w, friction="turbulent"):
         raise ValueError(f"friction={friction!r} is not one of 'turbulent', 'laminar'")
     tau = Cf * 0.5 * rho_star * V_e * V_e
     return tau, Re, Cf
+
+
+def panel_skin_friction(p_e, T_e, M_e, V_e, log10_s, T_w, friction="turbulent"):
+    """`skin_friction` at the nodes of a panel whose edge state is uniform, factored per panel.
+
+    With one edge state the reference state T*, rho*, mu* and the reference dynamic pressure
+    q* = (1/2) rho* V_e^2 are per panel, and log10 Re*_s = log10(rho* V_e/mu*) + log10(s_j), so
+    the nodes need only their precomputed log10(s_j): tau_w = q* C_f (same values as
+    `skin_friction` to rounding, with one log10 per panel instead of a pow, a log10 and a pow per
+    node; issue 10).
+
+    Args:
+        p_e, T_e, M_e, V_e: edge state per panel (...,) [psf, degR, -, ft/s].
+        log10_s: (..., n) log10 of the nodes' running lengths [log10 ft].
+        T_w: wall temperature [degR]. friction: as in `skin_friction` (static).
+
+    Returns:
+        (q* (...,) [psf], C_f* (..., n) [-]); tau_w = q*[..., None] * C_f*.
+
+    Source: SPEC section 6.3, as `skin_friction` (Re* floored at RE_MIN, i.e. log10 Re* >= 1).
+    """
+    T_star = eckert_temperature(T_e, M_e, T_w)
+    rho_star = p_e / (units.R_AIR * T_star)
+    log10_unit_re = jnp.log10(rho_star * V_e / sutherland_mu(T_star))  # [log10 (1/ft)]
+    log10_re = jnp.maximum(log10_unit_re[..., None] + log10_s, math.log10(RE_MIN))
+    if friction == "turbulent":
+        Cf = 0.370 * log10_re ** (-2.584)
+    elif friction == "laminar":
+        Cf = 0.664 * jnp.exp(-0.5 * math.log(10.0) * log10_re)  # 0.664 / sqrt(Re*)
+    else:
+        raise ValueError(f"friction={friction!r} is not one of 'turbulent', 'laminar'")
+    return 0.5 * rho_star * V_e * V_e, Cf

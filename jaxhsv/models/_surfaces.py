@@ -129,7 +129,7 @@ class FlatPanels(eqx.Module):
 
     Attributes:
         normal, tangent: (3, 2) outward normal and aft tangent of the rigid panel, body axes.
-        s: (3, n) running length from the leading edge [ft] (friction).
+        s: (3, n) running length from the leading edge [ft]; log10_s: its log10 (friction).
         x, z: (3, n) node positions relative to the CG, body axes [ft].
         offset: (3, n) zeta - z_cg [ft].
         phi, dphi: (3, n, 3) mode shapes and slopes at the nodes.
@@ -139,6 +139,7 @@ class FlatPanels(eqx.Module):
     normal: jax.Array
     tangent: jax.Array
     s: jax.Array
+    log10_s: jax.Array
     x: jax.Array
     z: jax.Array
     offset: jax.Array
@@ -155,13 +156,14 @@ class Elevator(eqx.Module):
     running length: x_j = x_h - s_j cos(a), z_j = z_h + s_j sin(a), a = delta_e + dtau2.
 
     Attributes:
-        s, W: (n,) running length from the hinge [ft] and weights [ft].
+        s, W: (n,) running length from the hinge [ft] and weights [ft]; log10_s: log10(s).
         W_sum, Ws_sum: sum W, sum W s (exact: c_e, c_e^2/2).
         x_h, z_h: hinge relative to the CG, body axes [ft]. d_h: z_hinge - z_cg [ft].
         phi_h, dphi_h: (3,) mode shape and slope at the hinge station.
     """
 
     s: jax.Array
+    log10_s: jax.Array
     W: jax.Array
     W_sum: jax.Array
     Ws_sum: jax.Array
@@ -244,7 +246,8 @@ def build_surfaces(vehicle, modes) -> Surfaces:
         xi, zeta, x, z = _segment(vehicle, sf["start"], tg, s)
         phi, dphi = modes_at(xi)
         off = zeta - vehicle.z_cg
-        return dict(normal=sf["normal"], tangent=sf["tangent"], s=s, x=x, z=z, offset=off,
+        return dict(normal=sf["normal"], tangent=sf["tangent"], s=s, log10_s=jnp.log10(s), x=x,
+                    z=z, offset=off,
                     phi=phi, dphi=dphi, G=_weights(W, x, z, off, phi, dphi))
 
     parts = [panel(k) for k in FLAT_NAMES]
@@ -270,7 +273,7 @@ def build_surfaces(vehicle, modes) -> Surfaces:
     s_e, W_e = sqrt_map(vehicle.c_e, n, dt)
     phi_h, dphi_h = modes_at(jnp.atleast_1d(vehicle.x_hinge))
     elev = Elevator(
-        s=s_e, W=W_e, W_sum=jnp.sum(W_e), Ws_sum=jnp.sum(W_e * s_e),
+        s=s_e, log10_s=jnp.log10(s_e), W=W_e, W_sum=jnp.sum(W_e), Ws_sum=jnp.sum(W_e * s_e),
         x_h=vehicle.x_cg - vehicle.x_hinge, z_h=vehicle.z_hinge - vehicle.z_cg,
         d_h=vehicle.z_hinge - vehicle.z_cg, phi_h=phi_h[0], dphi_h=dphi_h[0])
 

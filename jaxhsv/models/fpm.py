@@ -28,6 +28,7 @@ from .._validate import check_finite, check_range, check_shape, is_concrete
 from ..aero import (
     chavez_schmidt_integrals,
     chavez_schmidt_pressure,
+    panel_skin_friction,
     piston_increment,
     plume_map,
     plume_state,
@@ -59,6 +60,12 @@ ENGINE_KEYS = ("mdot", "capture_height", "thrust", "p_e", "T_e", "M_e", "V_e", "
 def _cast(tree, dtype):
     return jax.tree_util.tree_map(
         lambda x: x.astype(dtype) if eqx.is_inexact_array(x) else x, tree)
+
+
+def _mode_sum(phi, q):
+    """sum_i phi[..., i] q_i over the 3 modes, written out: a contraction this small as a dot is
+    a separate (slow) kernel in XLA:CPU, as a sum it fuses with its neighbours (issue 10)."""
+    return sum(phi[..., i] * q[i] for i in range(q.shape[-1]))
 
 
 def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
@@ -117,17 +124,16 @@ def _flat_loads(fp: FlatPanels, st, eps, p_inf, eta_dot, Q, opts, T_wall):
     out = {"rigid": resolve((st.p - p_inf)[:, None] * fp.G_sum, -normal)}
     neg_p = jnp.zeros((), bool)
     if opts.unsteady:
-        w_dot = fp.phi @ eta_dot  # (3, n)
-        slope_rate = fp.dphi @ eta_dot
+        w_dot = _mode_sum(fp.phi, eta_dot)  # (3, n)
+        slope_rate = _mode_sum(fp.dphi, eta_dot)
         v = surface_velocity(w_dot, slope_rate, fp.offset, fp.x, fp.z,
                              Q if opts.rigid_rate_piston else None)
         dp = piston_increment(st.rho[:, None], st.a[:, None], v, normal[:, None, :])
         neg_p = jnp.any(st.p[:, None] + dp < 0)
         out["unsteady"] = resolve(jnp.einsum("kn,knc->kc", dp, fp.G), -normal)
     if opts.viscous:
-        tau, _, _ = skin_friction(st.p[:, None], st.T[:, None], st.M[:, None], st.V[:, None],
-                                  fp.s, T_wall, opts.friction)
-        out["viscous"] = resolve(jnp.einsum("kn,knc->kc", tau, fp.G), tangent)
+        q_star, Cf = panel_skin_friction(st.p, st.T, st.M, st.V, fp.log10_s, T_wall, opts.friction)
+        out["viscous"] = resolve(q_star[:, None] * jnp.einsum("kn,knc->kc", Cf, fp.G), tangent)
     return out, neg_p
 
 
@@ -156,7 +162,7 @@ def _aft_loads(af: Aftbody, p_e, T_e, M_e, p_inf, dtau2, eta_dot, Q, x_cg, opts,
     neg_p = jnp.zeros((), bool)
     if opts.unsteady:
         st = plume_state(p, p_e, T_e, M_e, gam)
-        v = surface_velocity(phi @ eta_dot, dphi @ eta_dot, offset, x, offset,
+        v = surface_velocity(_mode_sum(phi, eta_dot), _mode_sum(dphi, eta_dot), offset, x, offset,
                              Q if opts.rigid_rate_piston else None)
         dp = piston_increment(st.rho, st.a, v, nrm)
         neg_p = jnp.any(p + dp < 0)
@@ -184,12 +190,13 @@ def _elevator_loads(el: Elevator, st_lo, st_up, angle, opts, T_wall):
     dpl = st_lo.p - st_up.p  # both faces: -(p_lo - p_inf) n_low - (p_up - p_inf)(-n_low)
     out = {"rigid": res(dpl * el.W_sum, dpl * el.Ws_sum, -n_low)}
     if opts.viscous:
-        tau_l, _, _ = skin_friction(st_lo.p, st_lo.T, st_lo.M, st_lo.V, el.s, T_wall,
-                                    opts.friction)
-        tau_u, _, _ = skin_friction(st_up.p, st_up.T, st_up.M, st_up.V, el.s, T_wall,
-                                    opts.friction)
-        q = (tau_l + tau_u) * el.W
-        out["viscous"] = res(jnp.sum(q), q @ el.s, t_body)
+        q_l, Cf_l = panel_skin_friction(st_lo.p, st_lo.T, st_lo.M, st_lo.V, el.log10_s, T_wall,
+                                        opts.friction)
+        q_u, Cf_u = panel_skin_friction(st_up.p, st_up.T, st_up.M, st_up.V, el.log10_s, T_wall,
+                                        opts.friction)
+        Ws = el.W * el.s
+        out["viscous"] = res(q_l * (Cf_l @ el.W) + q_u * (Cf_u @ el.W),
+                             q_l * (Cf_l @ Ws) + q_u * (Cf_u @ Ws), t_body)
     return out
 
 
