@@ -1,6 +1,6 @@
 # The two commands of the README:
 #   make demo   -> set up .venv, reproduce the paper on the default vehicle (report + figures in out/)
-#   make test   -> set up .venv, run the fast suite, then the slow-marked suite
+#   make test   -> set up .venv, run the fast suite and the slow-marked suite (one session)
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -19,9 +19,11 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/jaxhsv reproduce --out out
 
+# One xdist session over the fast suite and the slow-marked checks together (heaviest first,
+# tests/conftest.py), so neither part waits on the other's last long test; `make test-fast` is
+# the fast suite alone. Exit status 5 (no tests collected) is not a failure.
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
-	@$(BIN)/python -m pytest -n 2 --dist loadgroup -q -m slow; rc=$$?; if [ $$rc -eq 5 ]; then echo "no slow tests collected"; rc=0; fi; exit $$rc
+	@$(BIN)/python -m pytest -n 2 --dist loadgroup -q -m "slow or not slow"; rc=$$?; if [ $$rc -eq 5 ]; then echo "no tests collected"; rc=0; fi; exit $$rc
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q

@@ -26,3 +26,37 @@ if _cache.lower() != "off":
     os.makedirs(_cache, exist_ok=True)
     jax.config.update("jax_compilation_cache_dir", _cache)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+
+
+# Heaviest first (issue 10: `make test` runs every test in one pytest-xdist session). xdist hands
+# out work in collection order, so a 60-100 s test collected last leaves the other worker idle
+# for its whole run; started first, it overlaps with the many short tests. Prefixes of node ids,
+# roughly in decreasing cost measured on the 2-core machine (pytest --durations, 2026-12-17).
+HEAVY_FIRST = (
+    "tests/test_reproduce.py",
+    "tests/test_distributed.py::test_fpm_envelope",
+    "tests/test_eigen_sensitivity.py",
+    "tests/test_fpm_trim.py",
+    "tests/test_fpm.py::test_gradients_wrt_vehicle_parameters",
+    "tests/test_readme.py",
+    "tests/test_report_flex.py",
+    "tests/test_fpm_figures.py",
+    "tests/test_distributed.py",
+    "tests/test_fpm_golden.py",
+    "tests/test_fpm.py",
+    "tests/test_gas_turn.py",
+    "tests/test_envelope_cli.py",
+    "tests/test_fpm_cli.py",
+    "tests/test_propulsion.py",
+    "tests/test_structure.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    def rank(item):
+        for i, prefix in enumerate(HEAVY_FIRST):
+            if item.nodeid.startswith(prefix):
+                return i
+        return len(HEAVY_FIRST)
+
+    items.sort(key=rank)  # stable: the order within each rank is pytest's own

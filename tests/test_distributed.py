@@ -261,8 +261,13 @@ def test_envelope_sigkill_worker_then_resume_gives_same_arrays(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("distributed_fpm")  # no timing bounds: may overlap the group above
 def test_fpm_envelope_two_local_processes_equal_one_and_jaxhsv_trim(tmp_path):
-    whole, one, two = (tmp_path / f"{n}.npz" for n in ("whole", "one", "two"))
+    # Chunked == one call is checked bit for bit on Parker's COM
+    # (test_chunked_envelope_equals_one_call_bit_for_bit); here one chunked run against the same
+    # chunks from two processes, and the CLI trim, so the physics model's envelope programs
+    # compile once (issue 10: the unchunked run was a third compile, ~25 s).
+    one, two = (tmp_path / f"{n}.npz" for n in ("one", "two"))
     args = [
         "envelope",
         "--model",
@@ -278,18 +283,10 @@ def test_fpm_envelope_two_local_processes_equal_one_and_jaxhsv_trim(tmp_path):
         "2",
         "--json",
     ]
-    rw = _jaxhsv([*args, "--out", str(whole)])  # default: one chunk, today's single call
     r1 = _jaxhsv([*args, "--out", str(one), "--chunk-altitudes", "1"])
     r2 = _jaxhsv([*args, "--out", str(two), "--chunk-altitudes", "1", "--local-processes", "2"])
-    assert rw.returncode == 0 and r1.returncode == 0 and r2.returncode == 0, r2.stderr
+    assert r1.returncode == 0 and r2.returncode == 0, r1.stderr + r2.stderr
     _assert_same_arrays(one, two)  # the same chunks, computed by one process or by two
-    # Two chunks vs one: the trims bit-identical; A to rounding (1 ulp where XLA:CPU
-    # vectorises a batch of 2 points unlike one of 4; measured 7e-18 absolute).
-    a, b = _arrays(whole), _arrays(one)
-    for k in a:
-        if k.startswith("trim_") and k != "trim_A":
-            assert np.array_equal(a[k], b[k], equal_nan=True), k
-    np.testing.assert_allclose(b["A"], a["A"], rtol=1e-13, atol=1e-15)
     t = json.loads(
         _jaxhsv(
             ["trim", "--model", "fpm", "--mach", "8", "--altitude-ft", "85000", "--json"]
