@@ -5,7 +5,8 @@ jitted single-point function (a few hundred calls timed and scaled to the batch;
 same number of passes after a warm-up as the batched side), XLA's FLOP
 count per point and the achieved fraction of this machine's measured peak (a large f64/f32
 matmul timed in the same run). Target (issue 4): >= 1e5 points/s in f64 on 2 cores, compile
-<= 10 s; each row carries ``meets_target`` (f32 rows: the compile part only).
+<= 10 s; each row carries ``meets_target`` (f32 rows: the compile part only). Issue 10 asks for
+>= 3e5 points/s and <= 20 kFLOP per point (f64); ``issue10_met`` says whether both hold.
 """
 
 import time
@@ -37,13 +38,15 @@ def _peak_flops(dtype, n=2048):
 
 
 def _flops(compiled):
+    """(flops, transcendentals) of XLA's cost analysis (a while loop's body counted once)."""
     try:
         ca = compiled.cost_analysis()
         if isinstance(ca, (list, tuple)):
             ca = ca[0]
-        return float(ca.get("flops", float("nan")))
+        return (float(ca.get("flops", float("nan"))),
+                float(ca.get("transcendentals", float("nan"))))
     except Exception:  # pragma: no cover - cost analysis not available on every backend
-        return float("nan")
+        return float("nan"), float("nan")
 
 
 def run(quick: bool = False):
@@ -75,7 +78,7 @@ def run(quick: bool = False):
         t0 = time.perf_counter()
         comp = batched.lower(mdl, xb).compile()
         c_s = time.perf_counter() - t0
-        flops_chunk = _flops(comp)
+        flops_chunk, transc_chunk = _flops(comp)
         # Python loop baseline over the jitted single-point function
         t0 = time.perf_counter()
         c1 = single.lower(mdl, xb[0]).compile()
@@ -102,6 +105,7 @@ def run(quick: bool = False):
             else:
                 target, met = "compile<=10 s", c_s <= 10.0
             fpp = flops_chunk / nb
+            issue10 = bool(dtype == np.float64 and n / t >= 3e5 and fpp <= 2e4)
             rows.append(_harness.record(
                 f"fpm_{np.dtype(dtype).name}_n{n}", n=n, run_s=t, compile_s=c_s,
                 baseline_name=f"python loop of jitted single point ({nloop} calls, best of "
@@ -110,10 +114,11 @@ def run(quick: bool = False):
                 extra={"dtype": np.dtype(dtype).name, "chunk": nb,
                        "single_compile_s": c1_s, "single_call_s": per_call,
                        "flops_per_point": fpp,
+                       "transcendentals_per_point": transc_chunk / nb,
                        "achieved_flops_per_s": fpp * n / t,
                        "peak_matmul_flops_per_s": peak,
                        "fraction_of_peak": fpp * n / t / peak,
-                       "valid_in_first_chunk": valid}))
+                       "valid_in_first_chunk": valid, "issue10_met": issue10}))
     return rows
 
 
