@@ -13,7 +13,9 @@ linearize`` at Table 7 with an empty and a warm persistent cache, the README's t
 and ``jaxhsv reproduce --quick`` with an empty cache: wall time and peak RSS, against issue 10's
 targets.
 
-Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.bench_compile``).
+Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.bench_compile``;
+``python -m benchmarks.bench_compile --programs rollout_200 rollout_200_grad`` for some programs
+only, printed, not saved).
 Each program is a separate child process (``--child NAME``) so its peak RSS and its cold compile
 are its own. There is no baseline to take a ratio against in the same run: the "before" column
 in docs/performance.md is the measurement of the previous code, named there with its commit.
@@ -258,9 +260,11 @@ def run_end_to_end():
     return rows
 
 
-def run(quick: bool = False):
+def run(quick: bool = False, programs=None):
     rows = []
     names = PROGRAMS if not quick else ("forces", "jacfwd_forces", "trim")
+    if programs:
+        names = tuple(n for n in PROGRAMS if n in programs)
     env = dict(os.environ, JAX_ENABLE_X64="1", JAXHSV_CACHE_DIR="off")
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
     for name in names:
@@ -281,7 +285,7 @@ def run(quick: bool = False):
               f"trace {row['trace_s']:.2f}  lower {row['lower_s']:.2f}  "
               f"compile {row['compile_s']:.2f} s  run {row['run_s'] * 1e3:.3f} ms  "
               f"rss {row['peak_rss_mb']:.0f} MB", flush=True)
-    if not quick:
+    if not quick and not programs:
         rows += run_end_to_end()
     return rows
 
@@ -291,5 +295,7 @@ if __name__ == "__main__":
         os.environ.setdefault("JAX_ENABLE_X64", "1")
         print(json.dumps(child(sys.argv[2])))
     else:
-        rows = run(quick="--quick" in sys.argv)
+        # --programs NAME ...: only those programs (no whole-command rows), JSON on stdout
+        progs = sys.argv[sys.argv.index("--programs") + 1:] if "--programs" in sys.argv else None
+        rows = run(quick="--quick" in sys.argv, programs=progs)
         print(json.dumps(rows, indent=1))

@@ -198,3 +198,34 @@ def test_bad_inputs(parker_trim):
         simulate(m, r.x, -1.0)
     with pytest.raises(ValueError, match="x0"):
         simulate(m, r.x.at[0].set(jnp.nan), 1.0)
+
+
+def test_scan_rollout_equals_diffeqsolve_and_fd(parker_trim):
+    # The default fixed-step rollout (a lax.scan of diffrax's Tsit5 steps, the model entering the
+    # gradient as its value-and-Jacobian kernel) against diffeqsolve with
+    # RecursiveCheckpointAdjoint (the previous default): same states, same gradient; and the
+    # gradient w.r.t. an open-loop input and the initial state against central differences.
+    m, r = parker_trim
+    old = dict(adjoint=diffrax.RecursiveCheckpointAdjoint(checkpoints=100))
+
+    def cost(th, **kw):
+        de, da = th
+        fb = lambda t, x: jnp.array([3.0 * (x[1] - r.x[1]) + 2.0 * x[2], 0.0])
+        sol = simulate(m, r.x.at[1].add(da), 1.0, inputs=r.u + jnp.array([de, 0.0]),
+                       feedback=fb, dt=0.01, n_save=11, **kw)
+        d = (sol.xs - r.x) / jnp.array([10.0, 0.01, 0.01, 0.01, 10.0])
+        return jnp.sum(d**2), sol
+
+    th = jnp.array([1e-3, 2e-3])
+    (c_new, s_new), g_new = jax.jit(jax.value_and_grad(cost, has_aux=True))(th)
+    (c_old, s_old), g_old = jax.jit(jax.value_and_grad(lambda t: cost(t, **old),
+                                                       has_aux=True))(th)
+    np.testing.assert_allclose(s_new.xs, s_old.xs, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(s_new.us, s_old.us, rtol=1e-12, atol=1e-15)
+    assert int(s_new.result) == int(s_old.result) == 0
+    np.testing.assert_allclose(g_new, g_old, rtol=1e-10)
+    c = jax.jit(lambda t: cost(t)[0])
+    for j, h in enumerate([1e-6, 1e-6]):
+        e = jnp.zeros(2).at[j].set(h)
+        fd = (float(c(th + e)) - float(c(th - e))) / (2 * h)
+        assert float(g_new[j]) == pytest.approx(fd, rel=1e-5), j
