@@ -109,35 +109,14 @@ def test_implicit_reverse_mode(model):
     assert float(g.m) == pytest.approx(float(fd), rel=1e-6)
 
 
-def test_eager_transform_path_equals_the_traced_loop(model, res):
-    """An eager jax.jacfwd / jax.grad through trim solves at the concrete primal values and takes
-    its derivatives from the implicit-function program (_trim_ift, issue 10); under jit the
-    traced solver loop runs. Same primal values bit for bit, the same first and second
-    derivatives, and the path really taken is the eager one."""
-    from jaxhsv.analysis import _trim
-
-    def f(theta):
-        mdl = eqx.tree_at(lambda m: (m.m, m.CM_0), model, (theta[0], theta[1]))
-        r = trim(mdl, velocity=theta[2], altitude=H0)
-        return jnp.stack([r.alpha, r.delta_e, r.phi])
-
-    th = jnp.array([300.0, 0.18979, V0])
-    calls = []
-    orig = _trim._trim_ift
-    _trim._trim_ift = lambda *a: calls.append(1) or orig(*a)
-    try:
-        J_eager = np.asarray(jax.jacfwd(f)(th))
-        H_eager = np.asarray(jax.jacfwd(jax.jacrev(lambda t: f(t)[2]))(th))
-        out, _ = jax.jvp(lambda V: trim(model, velocity=V, altitude=H0), (V0,), (1.0,))
-    finally:
-        _trim._trim_ift = orig
-    assert len(calls) >= 3
-    J_jit = np.asarray(jax.jit(jax.jacfwd(f))(th))
-    H_jit = np.asarray(jax.jit(jax.jacfwd(jax.jacrev(lambda t: f(t)[2])))(th))
-    np.testing.assert_allclose(J_eager, J_jit, rtol=1e-9, atol=1e-14)
-    np.testing.assert_allclose(H_eager, H_jit, rtol=1e-7, atol=1e-14)
-    for a, b in zip(jax.tree_util.tree_leaves(out), jax.tree_util.tree_leaves(res)):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+def test_grad_under_jit_with_a_python_float_velocity(model):
+    """trim(velocity=<Python float>) inside jax.jit: the concrete Mach check runs at trace time
+    (it used to fail with a TracerArrayConversionError), and jit(grad) equals eager grad."""
+    p, st = eqx.partition(model, eqx.is_inexact_array)
+    f = lambda q: trim(eqx.combine(q, st), velocity=V0, altitude=H0).alpha
+    ga, gj = jax.grad(f)(p), jax.jit(jax.grad(f))(p)
+    np.testing.assert_allclose(float(gj.CM_0), float(ga.CM_0), rtol=1e-9)
+    assert abs(float(ga.CM_0)) > 1e-3
 
 
 def test_float32(model, res):

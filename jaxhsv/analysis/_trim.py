@@ -23,12 +23,6 @@ replaced inlined the model about five times per iteration: issue 10.) Convergenc
 *here*, from the residual at the returned point, never from the iteration's stopping rule
 alone. Derivatives of the trim with respect to any model parameter, V or h come from
 ``jax.lax.custom_root`` (implicit function theorem), i.e. they are exact for the converged trim.
-
-Three paths, one set of numbers: concrete inputs run the iteration from Python over the shared
-compiled kernel (``_trim_eager``); an *eager* ``jax.grad`` / ``jax.jacfwd`` / ``jax.jvp`` solves
-the same way at the concrete primal values and takes the derivatives from a program holding only
-the residual and the implicit-function solve (``_trim_ift``); under ``jit`` or ``vmap`` the
-iteration is one ``lax.while_loop`` (``_trim_core``).
 """
 
 import enum
@@ -515,66 +509,6 @@ def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):
     return _finish_jit(model, V, h, s.z, s.ev, s.k, s.step_hit, lo, hi, tol)
 
 
-def _concrete_primals(tree):
-    """``tree`` with every array replaced by its concrete primal value, or None.
-
-    Under an *eager* ``jax.grad`` / ``jax.jacfwd`` / ``jax.jvp`` the primal of a traced array is
-    already computed, and ``lax.stop_gradient`` returns it as a concrete array; under ``jit`` or
-    ``vmap`` it is abstract and this returns None."""
-    params, static = eqx.partition(tree, eqx.is_array)
-    prim = jax.tree_util.tree_map(jax.lax.stop_gradient, params)
-    if all(is_concrete(a) for a in jax.tree_util.tree_leaves(prim)):
-        return eqx.combine(prim, static)
-    return None
-
-
-@eqx.filter_jit
-def _ift_core(model, V, h, z_star, ev, iters, hit, lo, hi, tol):
-    """The trim's derivatives at a root found eagerly (``_trim_eager``): ``lax.custom_root`` with
-    a solve that returns that root, so the program holds the residual, its linearisation and
-    the implicit-function-theorem solve, never the solver loop (issue 10: an eager ``jax.grad``
-    or ``jax.jacfwd`` through the trim compiled the whole traced loop). The derivatives are those
-    of ``_solve_traced`` (same F, same tangent solve) to every order: custom_root's solve is
-    only ever asked for the root at the primal parameters, which is ``z_star``."""
-
-    def F(z):
-        return _scaled_residual(model, V, h, _to_phys(z, lo, hi))[0]
-
-    def tangent_solve(g, y):
-        return jnp.linalg.solve(jax.jacfwd(g)(y), y)
-
-    z = jax.lax.custom_root(F, z_star, lambda _, z0: z_star, tangent_solve)
-    return _finish(model, V, h, z, ev, iters, hit, lo, hi, tol)
-
-
-def _trim_ift(model, V, h, guess, lo, hi, solver, max_steps, tol, primals):
-    """Eager transformation of a trim: solve at the concrete primal values with the compiled
-    kernel (``_trim_eager``), then attach exact derivatives from ``_ift_core``. Every value is
-    the eager trim's, bit for bit (x + (y - y) with y the differentiable copy)."""
-    model_c, V_c, h_c, g_c = primals
-    newton = solver == "newton"
-    V0, h0, lo0, hi0, z0 = _start_jit(model_c, V_c, h_c, g_c, lo, hi)
-    s = _loop_init(model_c, z0)
-    from ..dynamics._eom import eom_jacobian_jit
-
-    while not bool(s.done):
-        p = _to_phys_jit(s.z_try, lo0, hi0)
-        x, u = _trim_state_jit(model_c.n_modes, V0, h0, p)
-        s = _update_jit(model_c, V0, s, eom_jacobian_jit(model_c, x, u), p, lo0, hi0, max_steps,
-                        newton)
-    r = _finish_jit(model_c, V0, h0, s.z, s.ev, s.k, s.step_hit, lo0, hi0, tol)
-    dt = r.alpha.dtype
-    d = _ift_core(model, jnp.asarray(V, dt), jnp.asarray(h, dt), s.z, s.ev, s.k, s.step_hit,
-                  lo0, hi0, tol)
-
-    def attach(v, dv):
-        if not eqx.is_inexact_array(v):
-            return v
-        return v + (dv - jax.lax.stop_gradient(dv))
-
-    return jax.tree_util.tree_map(attach, r, d)
-
-
 def _make_solver(solver):
     if solver is None:
         return "lm"
@@ -677,14 +611,8 @@ def trim(
     h = jnp.asarray(altitude, dt)
     concrete = all(is_concrete(leaf) for leaf in jax.tree_util.tree_leaves(
         (eqx.filter(model, eqx.is_array), V, h, g)))
-    args = (model, V, h, g, lo, hi, _make_solver(solver), int(max_steps), float(tol))
-    primals = None if concrete else _concrete_primals((model, V, h, g))
-    if concrete:
-        res = _trim_eager(*args)
-    elif primals is not None:  # eager jax.grad / jacfwd / jvp: no traced solver loop
-        res = _trim_ift(*args, primals)
-    else:  # jit, vmap
-        res = _trim_core(*args)
+    core = _trim_eager if concrete else _trim_core
+    res = core(model, V, h, g, lo, hi, _make_solver(solver), int(max_steps), float(tol))
     if throw and is_concrete(res.result) and np.any(np.asarray(res.result) != 0):
         raise TrimError(res.message())
     return res
