@@ -88,7 +88,7 @@ def _solve_area_ratio(A, gamma):
     curvature decreases) and x_big from the large-M asymptote A ~ ((gamma-1)/(gamma+1))^k M^(2k-1),
     k = (gamma+1)/(2(gamma-1)) (an upper bound). In closed form, with e = expm1(2x) = M^2 - 1,
     g = k log1p(b e/(1 + b)) - x and g' = e/(1 + b + b e) (both free of cancellation at M = 1,
-    where g = g' = 0): one expm1 and one log1p per step, unrolled into one fused kernel.
+    where g = g' = 0): one expm1 and one log1p per step.
     """
     gm1 = gamma - 1.0
     gp1 = gamma + 1.0
@@ -106,7 +106,7 @@ def _solve_area_ratio(A, gamma):
         dg = e / (1.0 + b + b * e)
         return jnp.maximum(x - (g - target) / jnp.maximum(dg, tiny), 0.0)
 
-    return jnp.exp(jax.lax.fori_loop(0, _N_AREA, body, x0, unroll=True))
+    return jnp.exp(jax.lax.fori_loop(0, _N_AREA, body, x0))
 
 
 _mach_from_area_ratio = implicit_inverse(_area_ratio, _solve_area_ratio)

@@ -143,7 +143,7 @@ def _inverse_pm_solve(nu, gamma):
         step = f / jnp.maximum(dfdx, tiny)
         return x - jnp.clip(step, -2.0, 2.0)
 
-    x = jax.lax.fori_loop(0, _PM_ITERS, body, x, unroll=True)  # unrolled: one fused kernel
+    x = jax.lax.fori_loop(0, _PM_ITERS, body, x)
     s = jnp.exp(x)
     return jnp.sqrt(1.0 + s * s)
 
