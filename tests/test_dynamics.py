@@ -200,11 +200,10 @@ def test_bad_inputs(parker_trim):
         simulate(m, r.x.at[0].set(jnp.nan), 1.0)
 
 
-def test_scan_rollout_equals_diffeqsolve_and_fd(parker_trim):
-    # The default fixed-step rollout (a lax.scan of diffrax's Tsit5 steps, the model entering the
-    # gradient as its value-and-Jacobian kernel) against diffeqsolve with
-    # RecursiveCheckpointAdjoint (the previous default): same states, same gradient; and the
-    # gradient w.r.t. an open-loop input and the initial state against central differences.
+def test_rollout_gradient_vs_fd_and_explicit_adjoint(parker_trim):
+    # The default rollout (model behind one jitted kernel) against an explicitly passed
+    # RecursiveCheckpointAdjoint with another checkpoint count: same states, same gradient; and
+    # the gradient w.r.t. an open-loop input and the initial state against central differences.
     m, r = parker_trim
     old = dict(adjoint=diffrax.RecursiveCheckpointAdjoint(checkpoints=100))
 

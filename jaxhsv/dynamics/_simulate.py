@@ -2,11 +2,8 @@
 
 Built on diffrax. Defaults are chosen so that ``jax.vmap`` and reverse-mode differentiation are
 cheap and reproducible: a fixed-step explicit Runge-Kutta method (Tsit5 by default) with a fixed
-step count, no adaptive step control (so every member of a vmapped batch takes the same steps).
-A fixed-step rollout whose saved points lie on the step grid is a ``lax.scan`` of the diffrax
-solver's ``step`` (the steps ``diffeqsolve`` takes; ``jax.grad`` stores each step's residuals and
-re-runs nothing); adaptive steps, other saved points or an explicit ``adjoint`` go through
-``diffrax.diffeqsolve``. For ``jax.jacfwd`` through a rollout pass
+step count, no adaptive step control (so every member of a vmapped batch takes the same steps),
+and ``RecursiveCheckpointAdjoint`` for ``jax.grad``. For ``jax.jacfwd`` through a rollout pass
 ``adjoint=diffrax.ForwardMode()``.
 
 Leaving the valid envelope is reported, never hidden: the result carries the OR of the model's
@@ -25,7 +22,7 @@ from .._results import INVALID
 from .._validate import check_range, check_shape, is_concrete
 from ..models.base import AbstractModel
 from ..units import DEG
-from ._eom import eom_and_forces, eom_jacobian_jit, state_names
+from ._eom import eom_and_forces, state_names
 
 
 class SimCode(enum.IntFlag):
@@ -143,16 +140,11 @@ def simulate(
         dt: step [s] (fixed-step default 0.01 s; with ``adaptive`` the initial step).
         n_save: number of equally spaced saved points including t = 0 and ``t_final``
             (default: every step).
-        solver: a diffrax solver (default Tsit5: ``diffrax.Tsit5(scan_kind="bounded")`` in the
-            scan, ``diffrax.Tsit5()`` in ``diffeqsolve``, the same arithmetic;
-            ``diffrax.Heun()`` or ``diffrax.Euler()`` are cheaper, less accurate).
-        adjoint: default ``None``: with fixed steps and ``n_steps`` a multiple of
-            ``n_save - 1``, a ``lax.scan`` of the solver's steps whose reverse mode stores each
-            step's residuals (the model enters the gradient as its value-and-Jacobian kernel,
-            ``eom_jacobian``, unless the model's own arrays are differentiated); otherwise
-            ``RecursiveCheckpointAdjoint`` with a checkpoint at every fixed step. Any diffrax
-            adjoint given here is used with ``diffeqsolve``; pass ``diffrax.ForwardMode()``
-            under ``jax.jacfwd``.
+        solver: a diffrax solver (default ``diffrax.Tsit5()``; ``diffrax.Heun()`` or
+            ``diffrax.Euler()`` are cheaper, less accurate).
+        adjoint: diffrax adjoint (default ``RecursiveCheckpointAdjoint`` with a checkpoint at
+            every fixed step, so reverse mode recomputes nothing; use
+            ``diffrax.ForwardMode()`` under ``jax.jacfwd``).
         adaptive: use a PID step-size controller with ``rtol``/``atol`` instead of fixed steps
             (vmapped members then share the step sequence of the worst one).
         rtol, atol: tolerances for ``adaptive``.
@@ -185,20 +177,14 @@ def simulate(
         n_save = n_steps + 1
     if envelope is None:
         envelope = Envelope()
-    # Fixed steps with the saved points on the step grid and the default adjoint: a lax.scan of
-    # the solver's steps (`_scan_rollout`); anything else: diffrax.diffeqsolve.
-    scan = (adjoint is None and not adaptive and n_save >= 2 and n_steps % (n_save - 1) == 0
-            and (max_steps is None or max_steps >= n_steps))
     if solver is None:
-        # The stage loop as a lax.scan ("bounded"): reverse mode stores each stage's
-        # residuals instead of re-running the stage (diffrax's default "checkpointed" loop).
-        solver = diffrax.Tsit5(scan_kind="bounded" if scan else None)
+        solver = diffrax.Tsit5()
+    if adjoint is None:
+        # Fixed steps: checkpoint every step (memory n_steps x state, tiny here) so reverse
+        # mode does no recomputation; adaptive: diffrax's default treeverse schedule.
+        adjoint = diffrax.RecursiveCheckpointAdjoint(checkpoints=None if adaptive else n_steps)
     if max_steps is None:
         max_steps = n_steps if not adaptive else 16 * n_steps
-    if not scan and adjoint is None:
-        # diffeqsolve: checkpoint every fixed step (memory n_steps x state, tiny here);
-        # adaptive: diffrax's default treeverse schedule.
-        adjoint = diffrax.RecursiveCheckpointAdjoint(checkpoints=None if adaptive else n_steps)
     x0 = jnp.asarray(x0)
     dtype = jnp.result_type(x0, float)
     x0 = x0.astype(dtype)
@@ -243,15 +229,9 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
         return u
 
     def vf(t, x, args):
-        if adjoint is None:
-            return _eom_vjp(args, x, control(t, x))
         return _eom_kernel(args, x, control(t, x))[0]
 
     ts = jnp.linspace(0.0, t_final, n_save, dtype=dtype)
-    if adjoint is None:
-        xs, failed = _scan_rollout(diffrax.ODETerm(vf), solver, model, x0, t_final, n_steps,
-                                   n_steps // (n_save - 1), ts.dtype)
-        return _assess(model, ts, xs, control, envelope, failed)
     if adaptive:
         controller = diffrax.PIDController(rtol=rtol, atol=atol)
     else:
@@ -270,128 +250,23 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
         max_steps=max_steps,
         throw=False,
     )
-    return _assess(model, ts, sol.ys, control, envelope,
-                   sol.result != diffrax.RESULTS.successful)
-
-
-def _step_times(t_final, n_steps, dtype):
-    """The step boundaries ``diffrax.ConstantStepSize`` takes from 0 to ``t_final``, computed
-    with its arithmetic (first step ``dt0``, then ``t_final * k / n``, the last exactly
-    ``t_final``; the ~100-ULP clip to the end of ``diffrax._integrate.loop``), shape
-    (n_steps + 1,)."""
-    import equinox.internal as eqxi
-
-    T = jnp.asarray(t_final, dtype)
-    k = jnp.arange(1, n_steps + 1)
-    t = T * (k.astype(dtype) / jnp.asarray(n_steps, dtype))
-    t = t.at[0].set(jnp.asarray(0.0, dtype) + jnp.asarray(t_final / n_steps, dtype))
-    t = jnp.minimum(t.at[-1].set(T), T)
-    floor = T
-    for _ in range(100):
-        floor = eqxi.prevbefore(floor)
-    t = jnp.where(t > floor, T, t)
-    return jnp.concatenate([jnp.zeros((1,), dtype), t])
+    return _assess(model, ts, sol.ys, control, envelope, sol.result)
 
 
 @eqx.filter_jit
 def _eom_kernel(model, x, u):
-    """``eom_and_forces`` as one jitted call, (xdot, regime flags): every vector-field call of
-    a rollout (stages, ``solver.init``, the regime check of ``_assess``) reuses one trace of
-    the model, and JAX caches the linearisation of that one jaxpr."""
+    """``eom_and_forces`` as one jitted call, (xdot, regime flags): every vector-field call of a
+    rollout (each stage, ``solver.init``, the regime check of ``_assess``, and the forward and
+    backward loops of ``jax.grad``) reuses one trace of the model, and JAX caches the
+    linearisation of that one jaxpr (the gradient's trace time roughly halves, issue 10)."""
     xdot, forces = eom_and_forces(model, x, u)
     return xdot, jnp.asarray(forces.regime, jnp.int32)
 
 
-@eqx.filter_jit
-def _eom_vjp_fwd(dyn, static, x, u):
-    """xdot and its ``jax.vjp`` w.r.t. (model arrays, x, u)."""
-    return jax.vjp(lambda d, x, u: _eom_kernel(eqx.combine(d, static), x, u)[0], dyn, x, u)
-
-
-@eqx.filter_jit
-def _eom_vjp_bwd(vjp, ct):
-    return vjp(ct)
-
-
-def _eom_vjp(model, x, u):
-    """xdot of ``eom_and_forces`` behind a ``jax.custom_vjp`` (the same derivative).
-
-    When the model's arrays are not differentiated (the usual case: gradients w.r.t. initial
-    states, inputs, feedback gains), the forward rule is the value-and-Jacobian kernel
-    ``eom_jacobian`` (one ``jacfwd`` trace of the model; the program trim and linearize use)
-    with residuals A = d xdot/dx, B = d xdot/du, and the backward rule is ``ct A, ct B``. A
-    rollout's gradient program then holds one copy of the model (its Jacobian) and small
-    matrix products, and the loops around the vector field, which linearise their bodies until
-    a fixed point, meet one ``custom_vjp`` call instead of the model each time. When the model's
-    arrays are differentiated too, the rules are ``jax.vjp`` of the kernel. Forward mode
-    (``jax.jvp``) does not apply to a ``custom_vjp``: under ``jax.jacfwd`` pass
-    ``adjoint=diffrax.ForwardMode()``, which integrates with ``diffeqsolve``.
-    """
-    dyn, static = eqx.partition(model, eqx.is_array)
-
-    @jax.custom_vjp
-    def f(dyn, x, u):
-        return _eom_kernel(eqx.combine(dyn, static), x, u)[0]
-
-    def fwd(dyn, x, u):
-        perturbed = any(p.perturbed for p in jax.tree.leaves(dyn))
-        d = jax.tree.map(lambda p: p.value, dyn)
-        if perturbed:
-            y, vjp = _eom_vjp_fwd(d, static, x.value, u.value)
-            return y, (vjp,)
-        xdot, A, B, _ = eom_jacobian_jit(eqx.combine(d, static), x.value, u.value)
-        return xdot, (A, B)
-
-    def bwd(res, ct):
-        if isinstance(ct, jax.custom_derivatives.SymbolicZero):
-            ct = jnp.zeros(ct.shape, ct.dtype)
-        if len(res) == 1:
-            return _eom_vjp_bwd(res[0], ct)
-        A, B = res
-        return None, ct @ A, ct @ B
-
-    f.defvjp(fwd, bwd, symbolic_zeros=True)
-    return f(dyn, x, u)
-
-
-def _scan_rollout(term, solver, model, x0, t_final, n_steps, stride, time_dtype):
-    """Fixed-step rollout as ``lax.scan`` over the diffrax solver's ``step``.
-
-    The same steps as ``diffeqsolve`` with ``ConstantStepSize`` (same step times, same solver
-    state), saving the state at every ``stride``-th step end instead of interpolating there.
-    ``jax.grad`` of a scan stores each step's residuals (with ``_eom_vjp``: the stage states
-    and each stage's A, B), so the backward pass re-runs no forward step. (diffrax's
-    ``RecursiveCheckpointAdjoint`` re-runs each step in its backward loop, and its checkpointed
-    stage loop re-runs each stage once more.)
-
-    Returns:
-        (xs (n_steps // stride + 1, n_x), failed: any step reported a solver failure).
-    """
+def _assess(model, ts, xs, control, envelope, solver_result):
+    """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe)."""
     import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
 
-    t = _step_times(t_final, n_steps, time_dtype)
-    state0 = solver.init(term, t[0], t[1], x0, model)
-    n_out = n_steps // stride
-
-    def step(carry, tt):
-        y, sstate, failed = carry
-        y1, _, _, sstate, res = solver.step(term, tt[0], tt[1], y, model, sstate, False)
-        return (y1, sstate, failed | (res != diffrax.RESULTS.successful)), None
-
-    def block(carry, tts):
-        if stride == 1:
-            carry, _ = step(carry, tts[0])
-        else:
-            carry, _ = jax.lax.scan(step, carry, tts)
-        return carry, carry[0]
-
-    pairs = jnp.stack([t[:-1], t[1:]], axis=-1).reshape(n_out, stride, 2)
-    (_, _, failed), ys = jax.lax.scan(block, (x0, state0, jnp.asarray(False)), pairs)
-    return jnp.concatenate([x0[None], ys]), failed
-
-
-def _assess(model, ts, xs, control, envelope, failed):
-    """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe)."""
     us = jax.vmap(control)(ts, xs)
     regimes = jax.vmap(lambda x, u: _eom_kernel(model, x, u)[1])(xs, us)
     finite = jnp.all(jnp.isfinite(xs), axis=-1)
@@ -407,6 +282,7 @@ def _assess(model, ts, xs, control, envelope, failed):
         | jnp.where(in_V | ~finite, 0, int(SimCode.VELOCITY_ENVELOPE))
         | jnp.where(in_a | ~finite, 0, int(SimCode.ALPHA_ENVELOPE))
     ).astype(jnp.int32)
+    failed = solver_result != diffrax.RESULTS.successful
     result = jnp.bitwise_or.reduce(codes) | jnp.where(failed, int(SimCode.SOLVER_FAILED), 0)
     result = result.astype(jnp.int32)
     bad = codes != 0
