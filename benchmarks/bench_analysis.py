@@ -1,7 +1,7 @@
 """Benchmarks of trim, envelope trim, linearisation and batched differentiable rollouts.
 
-Rows (Parker's rigid COM by default; set ``JAXHSV_BENCH_FPM=1`` to add the physics-based model's
-single trim, whose compile takes minutes on a small CPU):
+Rows on Parker's rigid COM and on the physics-based model (FPM; ``JAXHSV_BENCH_FPM=0`` leaves
+the FPM rows out):
 - ``trim_single``: one trim after compilation (compile time apart).
 - ``trim_envelope_<N>``: N trims over a Mach x altitude grid in one ``trim_envelope`` call
   (Newton on all points in one vmap; the warm-started Dogleg scan only for failed points).
@@ -25,8 +25,11 @@ single trim, whose compile takes minutes on a small CPU):
   dt = 0.01 s ours is ~1e-9, RK45 at rtol 1e-8 ~3e-4: tightening RK45 to 1e-12 still leaves it
   ~3e-8, so the match is made on our side.)
 - ``rollout_grad``: value-and-gradient of a rollout cost with respect to a feedback gain vector
-  relative to the rollout alone (reverse mode, RecursiveCheckpointAdjoint with a checkpoint
+  relative to the rollout alone (reverse mode through the default fixed-step scan, a residual
   per step). Target <= 5 (``meets_target``).
+- ``trim_single_fpm``, ``rollout_grad_fpm``: the FPM's single trim (compile apart) and the same
+  gradient-over-rollout ratio on the FPM (5-s rollout, 2 s with ``--quick``; feedback gains on
+  alpha and Q, 2 x 11).
 
 Both sides of every ratio are best of N after a warm-up (``_harness.time_call`` /
 ``_harness.time_loop``; the same N on both sides of a row).
@@ -223,26 +226,38 @@ def _rollout_rows(model, r, quick):
             extra={**common, "dt": dt_m, "error_ours": err_m,
                    "note": "our largest dt in 0.01..0.5 s with error <= the baseline's"}))
 
-    # gradient of a rollout cost w.r.t. the feedback gains vs the rollout itself
+    rows.append(_rollout_grad_row(model, r, K, x0s[1], 20.0, "rollout_grad"))
+    return rows
+
+
+def _rollout_grad_row(model, r, K, x0, t_final, name):
+    """Value-and-gradient of a rollout cost w.r.t. the feedback gains vs the rollout alone."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxhsv.dynamics import simulate
+
+    n_x = x0.shape[0]
+    w = jnp.concatenate([jnp.array([10.0, 0.01, 0.01, 0.01, 10.0]), jnp.ones(n_x - 5)])
+
     def cost(Kv, x0):
         fbk = lambda t, x: Kv @ (x - r.x)
-        sol = simulate(model, x0, 20.0, inputs=r.u, feedback=fbk, dt=0.01, n_save=21)
-        d = (sol.xs - r.x) / jnp.array([10.0, 0.01, 0.01, 0.01, 10.0])
+        sol = simulate(model, x0, t_final, inputs=r.u, feedback=fbk, dt=0.01, n_save=21)
+        d = (sol.xs - r.x) / w
         return jnp.sum(d**2)
 
     f = jax.jit(cost)
     g = jax.jit(jax.value_and_grad(cost))
-    cf, _ = _harness.time_compile(f, K, x0s[1])
-    cg, _ = _harness.time_compile(g, K, x0s[1])
-    _harness.block((f(K, x0s[1]), g(K, x0s[1])))
-    tf = _harness.time_call(f, K, x0s[1], repeat=5)
-    tg = _harness.time_call(g, K, x0s[1], repeat=5)
-    rows.append(_harness.record("rollout_grad", n=1, run_s=tg, compile_s=cg,
-                                baseline_name="rollout alone", baseline_s=tf, target="<= 5x",
-                                meets_target=tg / tf <= 5.0, same_work=False,
-                                extra={"grad_over_rollout": tg / tf,
-                                       "rollout_compile_s": cf}))
-    return rows
+    cf, _ = _harness.time_compile(f, K, x0)
+    cg, _ = _harness.time_compile(g, K, x0)
+    _harness.block((f(K, x0), g(K, x0)))
+    tf = _harness.time_call(f, K, x0, repeat=5)
+    tg = _harness.time_call(g, K, x0, repeat=5)
+    return _harness.record(name, n=1, run_s=tg, compile_s=cg, baseline_name="rollout alone",
+                           baseline_s=tf, target="<= 5x", meets_target=tg / tf <= 5.0,
+                           same_work=False,
+                           extra={"grad_over_rollout": tg / tf, "rollout_compile_s": cf,
+                                  "t_final": t_final, "n_steps": int(round(t_final / 0.01))})
 
 
 def run(quick: bool) -> list[dict]:
@@ -250,7 +265,9 @@ def run(quick: bool) -> list[dict]:
     rows, r = _trim_rows(model, quick)
     rows += _linear_rows(model, r)
     rows += _rollout_rows(model, r, quick)
-    if os.environ.get("JAXHSV_BENCH_FPM") == "1":
+    if os.environ.get("JAXHSV_BENCH_FPM", "1") != "0":
+        import jax.numpy as jnp
+
         from jaxhsv.analysis import trim
         from jaxhsv.models.registry import get_model
 
@@ -262,4 +279,8 @@ def run(quick: bool) -> list[dict]:
         t = _harness.time_call(lambda: trim(fpm, mach=8.0, altitude=H0), repeat=3)
         rows.append(_harness.record("trim_single_fpm", n=1, run_s=t, compile_s=c,
                                     extra={"converged": bool(rf.converged)}))
+        n_x = rf.x.shape[0]
+        K = jnp.zeros((2, n_x)).at[0, 1].set(8.0).at[0, 2].set(3.0)
+        x0 = rf.x.at[0].add(5.0).at[1].add(2e-4)
+        rows.append(_rollout_grad_row(fpm, rf, K, x0, 2.0 if quick else 5.0, "rollout_grad_fpm"))
     return rows
