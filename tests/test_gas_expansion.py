@@ -231,12 +231,16 @@ def test_inverse_pm_step_count_is_converged(monkeypatch):
     for g in (1.05, 1.4, 5 / 3):
         frac = np.concatenate([rng.uniform(0, 1, 300), 10 ** rng.uniform(-12, -1, 100)])
         nu = jnp.asarray(frac * gas.nu_max(g))
-        n0 = P._PM_ITERS
-        out = {}
-        for n in (n0, 40):
-            monkeypatch.setattr(P, "_PM_ITERS", n)
-            out[n] = np.asarray(jax.jit(lambda a, gg: P._inverse_pm_solve(a, gg))(nu, g))
-        np.testing.assert_allclose(out[n0], out[40], rtol=1e-14)
+        _assert_step_count_converged(monkeypatch, P, "_PM_ITERS", P._inverse_pm_solve, nu, g, 40)
+
+
+def _assert_step_count_converged(monkeypatch, module, attr, solve, x, g, n_ref):
+    """``solve(x, g)`` with the module's fixed step count equals it with ``n_ref`` steps."""
+    out = {}
+    for n in (getattr(module, attr), n_ref):
+        monkeypatch.setattr(module, attr, n)
+        out[n] = np.asarray(jax.jit(lambda a, gg: solve(a, gg))(x, g))
+    np.testing.assert_allclose(out[n_ref], list(out.values())[0], rtol=1e-14)
 
 
 def test_area_ratio_step_count_is_converged(monkeypatch):
@@ -248,9 +252,4 @@ def test_area_ratio_step_count_is_converged(monkeypatch):
     rng = np.random.default_rng(11)
     A = jnp.asarray(np.exp(rng.uniform(np.log(1.01), np.log(1e8), 600)))
     for g in (1.05, 1.4, 5 / 3):
-        n0 = I._N_AREA
-        out = {}
-        for n in (n0, 30):
-            monkeypatch.setattr(I, "_N_AREA", n)
-            out[n] = np.asarray(jax.jit(lambda a, gg: I._solve_area_ratio(a, gg))(A, g))
-        np.testing.assert_allclose(out[n0], out[30], rtol=1e-14)
+        _assert_step_count_converged(monkeypatch, I, "_N_AREA", I._solve_area_ratio, A, g, 30)
