@@ -64,28 +64,8 @@ def _mode_dict(mode):
     return d
 
 
-def _prefetch_scipy():
-    """Import SciPy's linalg and optimize (zeros, modes) on a thread while the main thread
-    loads the compiled trim kernel: the executable load runs in C++ without the GIL, so the
-    0.3-0.6 s import overlaps it instead of following it (issue 10, the warm CLI call)."""
-    import threading
-
-    def work():
-        try:
-            import scipy.linalg  # noqa: F401
-            import scipy.optimize  # noqa: F401
-        except Exception:  # the main thread's own import reports any real problem
-            pass
-
-    t = threading.Thread(target=work, name="jaxhsv-prefetch-scipy", daemon=True)
-    t.start()
-    return t
-
-
 def run(args):
-    pre = _prefetch_scipy()
     model, r = solve_trim(args)
-    pre.join()
     if not bool(r.converged):
         raise ValueError("cannot linearise: " + r.message())
     ss, out = compute(model, r, check_fd=args.check_fd)
