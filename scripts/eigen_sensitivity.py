@@ -19,9 +19,11 @@ parameter (tangents (t, 0, 0) and (0, Px dz, Pu dz)). (The residual's row scalin
 its derivative multiplies xdot[rows] = 0.) Before issue 10 this script differentiated
 ``trim`` itself (``lax.custom_root``): the same numbers (every sensitivity within 1.7e-8
 relative, the structurally zero ones within 2e-14 absolute, checked when the change was made),
-but its first call took 106 s against 46 s now (compile-dominated, load ~1.5). The last column, -Re(lambda) / (d Re lambda / d ln p), is the
-first-order relative change of p that would put the mode on the imaginary axis (only a guide:
-the sensitivity is linear, the eigenvalue is not).
+but its first call took 106 s against 46 s now (compile-dominated, load ~1.5).
+
+The last column, -Re(lambda) / (d Re lambda / d ln p), is the first-order relative change of p
+that would put the mode on the imaginary axis (only a guide: the sensitivity is linear, the
+eigenvalue is not).
 
 Run: ``JAX_ENABLE_X64=1 python scripts/eigen_sensitivity.py [--json OUT] [--top 12]``
 Parameters are moved one at a time with the others held (the outline's L = L_f + L_n + L_a

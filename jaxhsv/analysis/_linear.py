@@ -71,9 +71,6 @@ def _fd_steps(x, u, dtype):
     return eps ** (1.0 / 3.0) * jnp.maximum(jnp.abs(z), jnp.asarray(scale, z.dtype))
 
 
-
-
-
 def _fd_rel(J, J_fd, xp=jnp):
     """Largest elementwise relative difference of J_fd from J, with a floor from the row and
     column magnitudes so structurally tiny entries do not dominate (ours)."""
@@ -167,8 +164,7 @@ def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = Fa
     _, A, B, _ = eom_jacobian_jit(model, x0, u0)
     if check:
         steps = jnp.asarray(_fd_steps(x0, u0, dt), dt)
-        concrete = all(is_concrete(a) for a in (x0, u0, *jax.tree_util.tree_leaves(
-            eqx.filter(model, eqx.is_array))))
+        concrete = is_concrete((x0, u0, eqx.filter(model, eqx.is_array)))
         rel = (_fd_check_kernel if concrete else _fd_check)(model, x0, u0, A, B, steps)
     else:
         rel = jnp.asarray(jnp.nan, dt)

@@ -5,6 +5,7 @@ static deflection) and viscous effects, other variables frozen at the paper's Ta
 Figure 6: thrust vs the forebody deflection dtau1.
 """
 
+import functools
 import pathlib
 
 import numpy as np
@@ -28,18 +29,14 @@ ETA_DOT_FLEX = tuple(_paper.TABLE1[f"eta_dot{i}"][1] for i in (1, 2, 3))
 SWEEP_BUCKET = 32
 
 
+@functools.cache
 def _batched():
+    """The vmapped, jitted ``model.forces`` (built on first use: importing this module stays
+    free of JAX)."""
     import equinox as eqx
     import jax
 
-    global _BATCHED
-    if _BATCHED is None:
-        _BATCHED = eqx.filter_jit(
-            jax.vmap(lambda m, *a: m.forces(*a), in_axes=(None,) + (0,) * 8))
-    return _BATCHED
-
-
-_BATCHED = None
+    return eqx.filter_jit(jax.vmap(lambda m, *a: m.forces(*a), in_axes=(None,) + (0,) * 8))
 
 
 def forces_at(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
