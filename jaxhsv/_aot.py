@@ -131,18 +131,19 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
         key = _key(name, treedef, leaves, statics)
         if key is None:
             return jitted(*args)
-        call = memo.get(key)
+        # Memo per store: after ``enable(other)`` the program is looked up (and written) there.
+        call = memo.get((_STORE, key))
         if call is None:
             try:
                 exp, out_tree = _load_or_export(name, key, fn, treedef, is_arr, statics, leaves)
             except Exception:  # not exportable (e.g. a custom call jax.export refuses): plain jit
-                call = memo[key] = False
+                call = memo[(_STORE, key)] = False
             else:
                 # One jit around the call: ``exp.call`` on concrete arrays dispatches as a
                 # primitive whose cache missed again on the second call (two executable loads).
                 run = jax.jit(exp.call)
-                call = memo[key] = lambda *a, _r=run, _t=out_tree: jax.tree_util.tree_unflatten(
-                    _t, _r(*a)
+                call = memo[(_STORE, key)] = lambda *a, _r=run, _t=out_tree: (
+                    jax.tree_util.tree_unflatten(_t, _r(*a))
                 )
         if call is False:
             return jitted(*args)

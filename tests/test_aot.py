@@ -45,6 +45,19 @@ def test_exported_equals_jit_and_is_written_once(store):
     assert sorted(os.listdir(store)) == files and os.path.getmtime(store / files[0]) == mtime
 
 
+def test_a_new_store_gets_its_own_files(store, tmp_path):
+    """The in-process memo is per store: a program already loaded from one store is written to
+    the next one enabled (the CI failure of stop 17: an earlier test on the same worker had
+    memoised ``fpm._build`` and the test's fresh store stayed empty)."""
+    k = _aot.exported(lambda a: a * 2.0, "perstore")
+    k(jnp.ones(2))
+    assert [f for f in os.listdir(store) if f.endswith(".jaxexp")]
+    other = tmp_path / "other"
+    _aot.enable(other)
+    np.testing.assert_allclose(k(jnp.ones(2)), 2.0)
+    assert [f for f in os.listdir(other) if f.endswith(".jaxexp")]
+
+
 def test_other_shapes_or_statics_get_other_keys(store):
     calls = []
 
