@@ -39,6 +39,7 @@ HEAVY_FIRST = (
     "tests/test_fpm_trim.py",
     "tests/test_fpm.py::test_gradients_wrt_vehicle_parameters",
     "tests/test_readme.py",
+    "tests/test_analysis_example.py::test_lqr_tuning_example_fpm_default_model",
     "tests/test_report_flex.py",
     "tests/test_fpm_figures.py",
     "tests/test_distributed.py",

@@ -1,5 +1,6 @@
-"""examples/lqr_tuning.py (small setting): the LQR gain stabilises the linearisation and gradient
-tuning lowers the cost on initial states it was not trained on."""
+"""examples/lqr_tuning.py (small settings): the LQR gain stabilises the linearisation and gradient
+tuning lowers the cost on initial states it was not trained on (Parker's COM); on the FPM, its
+default model, the fixed step resolves the closed loop and every rollout stays valid."""
 
 import importlib.util
 import pathlib
@@ -11,13 +12,17 @@ from jaxhsv.analysis import linearize, trim
 from jaxhsv.models.parker import ParkerCOM
 
 
-@pytest.mark.slow
-def test_lqr_tuning_example_small():
+def _example():
     path = pathlib.Path(__file__).parents[1] / "examples" / "lqr_tuning.py"
     spec = importlib.util.spec_from_file_location("lqr_tuning", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    out = mod.main(["--batch", "3", "--duration", "2", "--dt", "0.05", "--steps", "3",
+    return mod
+
+
+@pytest.mark.slow
+def test_lqr_tuning_example_small():
+    out = _example().main(["--model", "parker-com", "--batch", "3", "--duration", "2", "--dt", "0.05", "--steps", "3",
                     "--lr", "0.02", "--holdout", "8"])
     assert out["K_lqr"].shape == (2, 5)
 
@@ -35,3 +40,20 @@ def test_lqr_tuning_example_small():
     assert np.isfinite(out["heldout_cost_lqr"]) and out["heldout_cost_lqr"] > 0
     assert out["heldout_cost_tuned"] < 0.9 * out["heldout_cost_lqr"]
     assert out["cost_tuned"] < 0.8 * out["cost_lqr"]
+
+
+@pytest.mark.slow
+def test_lqr_tuning_example_fpm_default_model():
+    """The example's default model: the LQR loop through the elevator and the bending modes has
+    poles near 88.5 rad/s, so the step is halved to 0.01 s (at 0.02 s the first step's
+    Runge-Kutta stages left the valid region: 2 of 8 rollouts NaN from t = 0); the LQR rollouts
+    are valid and one Adam step through them gives a finite, lower-or-equal cost."""
+    out = _example().main(["--batch", "2", "--duration", "0.3", "--steps", "1", "--holdout", "2"])
+    assert out["K_lqr"].shape == (2, 11)
+    assert out["dt"] == 0.01
+    A, B = out["A"], out["B"]
+    cl = np.linalg.eigvals(A - B @ out["K_lqr"])
+    assert np.max(cl.real) < 0 and 0.01 * np.max(np.abs(cl)) <= 1.0 < 0.02 * np.max(np.abs(cl))
+    assert np.isfinite(out["cost_lqr"]) and out["cost_lqr"] > 0
+    assert out["cost_tuned"] <= out["cost_lqr"]
+    assert np.isfinite(out["heldout_cost_lqr"]) and np.isfinite(out["heldout_cost_tuned"])
