@@ -167,3 +167,27 @@ def test_structure_that_does_not_pickle_is_recorded_unsupported(store, monkeypat
     assert not [f for f in os.listdir(store) if f.endswith(".jaxexp")]
     k2 = _aot.exported(lambda a: (a, a + 1.0), "nopickle")
     np.testing.assert_allclose(k2(jnp.ones(2))[0], 1.0)
+
+
+def test_envelope_program_is_stored_and_equals_the_jit(store):
+    """trim_envelope's one-pass program goes through the store too (a warm process, or a
+    non-zero rank of a multi-process run, loads it instead of tracing the vmapped trim)."""
+    from jaxhsv.analysis import _trim, trim_envelope
+
+    model = get_model("parker-com")
+    res = trim_envelope(model, machs=[7.0, 8.0], altitudes=[80000.0, 85000.0])
+    (name,) = [
+        f for f in os.listdir(store) if f.startswith("trim_flat_core-") and f.endswith(".jaxexp")
+    ]
+    assert os.path.getsize(store / name) > 0
+    lo, hi = _trim.TrimBounds().arrays()
+    alts = np.array([80000.0, 85000.0])
+    a = np.asarray(_trim._speed_of_sound_grid(model, jnp.asarray(alts)))
+    V = np.array([7.0, 8.0])[:, None] * a[None, :]  # as trim_envelope builds its grid
+    h = np.broadcast_to(alts[None, :], V.shape)
+    ref = _trim._flat_core.jitted(
+        model, jnp.asarray(V), jnp.asarray(h), lo, hi, "lm", 100, _trim.default_tol(jnp.float64)
+    )
+    assert int(np.max(np.asarray(res.result))) == 0  # every point trimmed: pass 1 only
+    for a, b in zip(jax.tree_util.tree_leaves(ref), jax.tree_util.tree_leaves(res)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

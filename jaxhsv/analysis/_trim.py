@@ -32,6 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import _aot
 from .._jit import top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
@@ -618,8 +619,7 @@ def trim(
     return res
 
 
-@eqx.filter_jit
-def _envelope_core(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, tol):
+def _envelope_core_impl(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, tol):
     """lax.scan over Mach rows, vmap over the altitudes of a row; where ``warm`` each point
     starts from the converged trim of the same altitude in the previous row (else from the
     default guess)."""
@@ -638,6 +638,13 @@ def _envelope_core(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, tol):
 
     _, res = jax.lax.scan(body, default[0], (V_grid, h_grid, jnp.roll(default, -1, axis=0)))
     return res
+
+
+# The envelope's programs go through the on-disk program store (jaxhsv._aot) like the trim's
+# kernel: a warm process (a later CLI call, or every process of a multi-process run, whose
+# non-zero ranks never read JAX's persistent cache on CPU) loads the exported program instead
+# of tracing the vmapped trim again (13 s of a 23 s warm `jaxhsv envelope --model fpm`, issue 10).
+_envelope_core = _aot.exported(_envelope_core_impl, "trim_envelope_core")
 
 
 def trim_envelope(
@@ -725,14 +732,16 @@ def trim_envelope(
     return res
 
 
-@eqx.filter_jit
-def _flat_core(model, V_grid, h_grid, lo, hi, solver, max_steps, tol):
+def _flat_core_impl(model, V_grid, h_grid, lo, hi, solver, max_steps, tol):
     """Every grid point at once (one flat vmap), results in the grid's shape (reshaped inside
     the program: an eager reshape of every field costs more than the solve for cheap models)."""
     nan = jnp.full((3 + model.n_modes,), jnp.nan, V_grid.dtype)
     res = jax.vmap(lambda V_, h_: _trim_core(model, V_, h_, nan, lo, hi, solver, max_steps,
                                              tol))(V_grid.reshape(-1), h_grid.reshape(-1))
     return jax.tree_util.tree_map(lambda a: a.reshape(V_grid.shape + a.shape[1:]), res)
+
+
+_flat_core = _aot.exported(_flat_core_impl, "trim_flat_core")
 
 
 @eqx.filter_jit
