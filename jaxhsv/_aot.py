@@ -20,6 +20,15 @@ invalidates the store), the versions of jax and jaxlib, the x64 flag, the backen
 structure of the arguments with their static fields, the shapes and dtypes of the array
 leaves, and the non-array leaves' ``repr`` (a ``repr`` holding a memory address, which would
 never match twice, turns the store off for that call).
+
+**Ranks other than 0 of a multi-process run** (``jax.distributed``) also keep their compiled
+executable here (``<name>-<key>.rank-<tag>.xla``, ``jax.experimental.serialize_executable``):
+JAX's persistent cache never serves them on CPU, because it writes entries from process 0 only
+and the CPU cache key includes the device assignment (``jax/_src/compiler.py``,
+``jax/_src/cache_key.py``, jax 0.10), so rank 1 recompiled every program in every run (27.6 s
+for an FPM envelope chunk). The tag hashes the device id, the number of processes, ``XLA_FLAGS``
+and the CPU (model name and feature flags), so a file is only loaded by a rank that would have
+compiled the same executable; anything that fails to load is recompiled and rewritten.
 """
 
 from __future__ import annotations
@@ -142,6 +151,8 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
                 # One jit around the call: ``exp.call`` on concrete arrays dispatches as a
                 # primitive whose cache missed again on the second call (two executable loads).
                 run = jax.jit(exp.call)
+                if jax.process_count() > 1 and jax.process_index() != 0:
+                    run = _rank_executable(name, key, run, jax.device_put(leaves, _device(leaves)))
                 call = memo[(_STORE, key)] = lambda *a, _r=run, _t=out_tree: (
                     jax.tree_util.tree_unflatten(_t, _r(*a))
                 )
@@ -153,6 +164,57 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
 
     wrapper.jitted = jitted
     return wrapper
+
+
+def _cpu_fingerprint() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        import platform
+
+        return platform.processor() or platform.machine()
+    keep = [ln for ln in lines if ln.startswith(("model name", "flags", "Features"))]
+    return "\n".join(sorted(set(keep)))
+
+
+def _rank_executable(name, key, run, args):
+    """``run``'s compiled executable for these (committed) ``args``, kept in the store for a rank
+    other than 0 (module doc); on any failure to serialise or load, ``run`` itself."""
+    import pickle
+
+    from jax.experimental import serialize_executable as se
+
+    dev = next(iter(args[0].devices())) if args else jax.local_devices()[0]
+    h = hashlib.sha256()
+    for part in (
+        str(dev.id),
+        str(jax.process_count()),
+        os.environ.get("XLA_FLAGS", ""),
+        _cpu_fingerprint(),
+    ):
+        h.update(part.encode())
+        h.update(b"\0")
+    path = os.path.join(_STORE, f"{name}-{key}.rank-{h.hexdigest()[:16]}.xla")
+    try:
+        # Lower first, even to load: lowering the exported call registers the CPU's LAPACK
+        # handlers, without which a loaded executable that calls them segfaults (measured:
+        # a fresh process running a deserialised `jnp.linalg.solve`).
+        lowered = run.lower(*args)
+        if os.path.exists(path):
+            try:
+                with open(path, "rb") as f:
+                    payload, in_tree, out_tree = pickle.load(f)
+                return se.deserialize_and_load(
+                    payload, in_tree, out_tree, backend=dev.client, execution_devices=[dev]
+                )
+            except Exception:  # truncated, foreign or stale: compile and rewrite below
+                pass
+        compiled = lowered.compile()
+        _write_atomic(path, pickle.dumps(se.serialize(compiled)))
+        return compiled
+    except Exception:
+        return run
 
 
 def _device(leaves):

@@ -99,6 +99,29 @@ def test_envelope_two_local_processes_equal_one(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["one.npz", "two.npz"]
 
 
+def test_rank_1_keeps_its_executables_and_reuses_them(tmp_path):
+    """JAX's persistent cache never serves a non-zero rank on CPU (writes from process 0 only;
+    CPU keys hold the device assignment), so rank 1 keeps its compiled executables in the
+    program store (jaxhsv._aot): a second run loads them (not rewritten) and gives the same
+    arrays."""
+    cache = tmp_path / "cache"
+    env = dict(os.environ, JAXHSV_CACHE_DIR=str(cache))
+    args = [*ENV, "--grid", "4", "5", "--chunk-altitudes", "2", "--local-processes", "2"]
+    r1 = _jaxhsv([*args, "--out", str(tmp_path / "a.npz")], env=env)
+    assert r1.returncode == 0, r1.stderr
+    ranks = lambda: {
+        f: os.path.getmtime(cache / "exported" / f)
+        for f in os.listdir(cache / "exported")
+        if ".rank-" in f
+    }
+    first = ranks()
+    assert "trim_flat_core" in {f.split("-")[0] for f in first}, first
+    r2 = _jaxhsv([*args, "--out", str(tmp_path / "b.npz")], env=env)
+    assert r2.returncode == 0, r2.stderr
+    assert ranks() == first  # loaded, not compiled and rewritten
+    _assert_same_arrays(tmp_path / "a.npz", tmp_path / "b.npz")
+
+
 def test_chunked_envelope_equals_one_call_bit_for_bit(tmp_path):
     # Chunks are altitude columns, so the continuation in Mach (which runs up each column)
     # is the same as in the whole grid: bit-identical, failures and their reasons included.
