@@ -191,3 +191,28 @@ def test_envelope_program_is_stored_and_equals_the_jit(store):
     assert int(np.max(np.asarray(res.result))) == 0  # every point trimmed: pass 1 only
     for a, b in zip(jax.tree_util.tree_leaves(ref), jax.tree_util.tree_leaves(res)):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_forces_sweep_program_is_stored_and_equals_the_jit(store):
+    """The figures' shared sweep program (plotting.aero.forces_at) goes through the store."""
+    from jaxhsv.plotting import aero
+
+    model = get_model("parker-com")
+    alphas = np.linspace(-0.02, 0.05, 5)
+    got = aero.forces_at(model, 7846.0, 85000.0, alphas, 0.0, np.zeros(3), np.zeros(3), 0.1, 0.5)
+    assert [f for f in os.listdir(store) if f.startswith("forces_at-") and f.endswith(".jaxexp")]
+    pad = lambda a: jnp.asarray(np.concatenate([a, np.repeat(a[-1:], aero.SWEEP_BUCKET - 5, 0)]))
+    n = aero.SWEEP_BUCKET
+    ref = aero._batched().jitted(
+        model,
+        jnp.full(n, 7846.0),
+        jnp.full(n, 85000.0),
+        pad(alphas),
+        jnp.zeros(n),
+        jnp.zeros((n, 3)),
+        jnp.zeros((n, 3)),
+        jnp.full(n, 0.1),
+        jnp.full(n, 0.5),
+    )
+    for a, b in zip(jax.tree_util.tree_leaves(ref), jax.tree_util.tree_leaves(got)):
+        np.testing.assert_array_equal(np.asarray(a)[:5], np.asarray(b))

@@ -29,14 +29,20 @@ ETA_DOT_FLEX = tuple(_paper.TABLE1[f"eta_dot{i}"][1] for i in (1, 2, 3))
 SWEEP_BUCKET = 32
 
 
-@functools.cache
-def _batched():
-    """The vmapped, jitted ``model.forces`` (built on first use: importing this module stays
-    free of JAX)."""
-    import equinox as eqx
+def _forces_batch(model, *args):
     import jax
 
-    return eqx.filter_jit(jax.vmap(lambda m, *a: m.forces(*a), in_axes=(None,) + (0,) * 8))
+    return jax.vmap(lambda *a: model.forces(*a))(*args)
+
+
+@functools.cache
+def _batched():
+    """The vmapped ``model.forces``, jitted and served from the program store (jaxhsv._aot;
+    a warm CLI call loads it instead of tracing the model). Built on first use: importing
+    this module stays free of JAX."""
+    from .. import _aot
+
+    return _aot.exported(_forces_batch, "forces_at")
 
 
 def forces_at(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
