@@ -10,7 +10,7 @@ rollouts (optax), on the flexible physics-based model by default:
    cost = batch mean of the finite-horizon quadratic cost int (dx' Q dx + du' R du) dt
    (trapezoid on the saved grid). The fixed step resolves the fastest closed-loop pole
    (|lambda| dt <= 1, at most 0.02 s): on the FPM the LQR loop closes through the elevator and
-   the first bending mode (|lambda| up to ~89 rad/s), and at dt = 0.02 s the Runge-Kutta stages
+   the bending modes (|lambda| up to ~89 rad/s), and at dt = 0.02 s the Runge-Kutta stages
    of the first step swing delta_e by tens of degrees and leave the model's valid region.
    A rollout that leaves it anyway (NaN state, invalid regime) is an error, not a number.
 4. Tune K by Adam on that cost, K = K_lqr * (1 + theta) elementwise (theta = 0 initially, so
