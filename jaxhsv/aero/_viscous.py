@@ -34,6 +34,13 @@ def sutherland_mu(T):
 RE_MIN = 10.0  # ours: floor on Re*_s so log10(Re) stays positive at the leading edge
 
 
+def _reference_state(p_e, T_e, M_e, T_w):
+    """Eckert's reference state (T* [degR], rho* [slug/ft^3], mu* [slug/(ft s)]) at the edge
+    pressure (SPEC section 6.3), shared by `skin_friction` and `panel_skin_friction`."""
+    T_star = eckert_temperature(T_e, M_e, T_w)
+    return T_star, p_e / (units.R_AIR * T_star), sutherland_mu(T_star)
+
+
 def skin_friction(p_e, T_e, M_e, V_e, s, T_w, friction="turbulent"):
     """Local wall shear stress tau_w = C_f* (1/2) rho* V_e^2 [psf] by Eckert's method.
 
@@ -50,9 +57,7 @@ def skin_friction(p_e, T_e, M_e, V_e, s, T_w, friction="turbulent"):
     Source: SPEC section 6.3; rho* from the perfect-gas law at the edge pressure, mu* from
     Sutherland, Re*_s = rho* V_e s / mu*. Re* is floored at RE_MIN (ours) so C_f stays finite.
     """
-    T_star = eckert_temperature(T_e, M_e, T_w)
-    rho_star = p_e / (units.R_AIR * T_star)
-    mu_star = sutherland_mu(T_star)
+    _, rho_star, mu_star = _reference_state(p_e, T_e, M_e, T_w)
     Re = rho_star * V_e * s / mu_star
     Re = jnp.maximum(Re, RE_MIN)
     if friction == "turbulent":
@@ -84,9 +89,8 @@ def panel_skin_friction(p_e, T_e, M_e, V_e, log10_s, T_w, friction="turbulent"):
 
     Source: SPEC section 6.3, as `skin_friction` (Re* floored at RE_MIN, i.e. log10 Re* >= 1).
     """
-    T_star = eckert_temperature(T_e, M_e, T_w)
-    rho_star = p_e / (units.R_AIR * T_star)
-    log10_unit_re = jnp.log10(rho_star * V_e / sutherland_mu(T_star))  # [log10 (1/ft)]
+    _, rho_star, mu_star = _reference_state(p_e, T_e, M_e, T_w)
+    log10_unit_re = jnp.log10(rho_star * V_e / mu_star)  # [log10 (1/ft)]
     log10_re = jnp.maximum(log10_unit_re[..., None] + log10_s, math.log10(RE_MIN))
     if friction == "turbulent":
         Cf = 0.370 * log10_re ** (-2.584)
