@@ -61,3 +61,31 @@ def pytest_collection_modifyitems(config, items):
         return len(HEAVY_FIRST)
 
     items.sort(key=rank)  # stable: the order within each rank is pytest's own
+
+
+# Opt-in compile profile of the suite (issue 10): JAXHSV_TEST_COMPILE_LOG=DIR makes every pytest
+# process append one JSON line per JAX tracing / lowering / XLA compile event (function name,
+# seconds, the test that caused it) to DIR/compile-<pid>.jsonl; `python -m tests.compile_profile
+# DIR` tables them per test and per function. CLI subprocesses are not covered (their time is in
+# the test's duration). Off by default: nothing is registered.
+_compile_log_dir = os.environ.get("JAXHSV_TEST_COMPILE_LOG")
+_current_test = {"id": "<collection>"}
+
+if _compile_log_dir:
+    import json as _json
+
+    os.makedirs(_compile_log_dir, exist_ok=True)
+    _compile_log = open(os.path.join(_compile_log_dir, f"compile-{os.getpid()}.jsonl"), "a")
+
+    def _record(event, duration, **kw):
+        if not event.startswith("/jax/core/compile/"):
+            return
+        _compile_log.write(_json.dumps({"test": _current_test["id"], "event": event.rsplit("/", 1)[-1],
+                                        "fun": str(kw.get("fun_name", "?")), "s": duration}) + "\n")
+        _compile_log.flush()
+
+    jax.monitoring.register_event_duration_secs_listener(_record)
+
+
+def pytest_runtest_setup(item):
+    _current_test["id"] = item.nodeid

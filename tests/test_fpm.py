@@ -301,6 +301,9 @@ FD_STEPS = np.array([3.5e-2, 1.0, 1.75e-6, 1e-5, 1e-5, 1e-5, 1e-5, 1e-4, 1e-4, 1
 S_OUT = np.array([1e5, 1e5, 1e5, 1e6, 1e4, 1e4, 1e4])
 
 
+# One worker for the five points: the module's Jacobian program (about 20 s of compile) is then
+# compiled once, not once on each xdist worker (issue 10, tests/compile_profile.py).
+@pytest.mark.xdist_group("fpm_forces_jacobian")
 @pytest.mark.parametrize("point", [
     "random1", "random2", "upper_switch", "elevator_switch", "near_choking"])
 def test_gradients_match_central_differences(model, single, jac_fun, point):
@@ -356,6 +359,52 @@ def test_float32_in_float32_out(model, single):
     np.testing.assert_allclose(np.asarray(f32.N), np.asarray(f64.N), atol=1e-5 * 1e4)
 
 
+def test_python_scalars_and_tuples_do_not_recompile_the_forces(model):
+    """equinox.filter_jit holds a Python float static: before issue 10's fix every new value of
+    a float argument (Q=0.0, alpha=0.02, ...) traced and compiled the whole model again. The
+    public forces() makes them strongly typed arrays, so they share one program with array
+    inputs, and the numbers are those of the array call, bit for bit."""
+    traces = []
+
+    def listen(event, duration, **kw):
+        if event == "/jax/core/compile/jaxpr_trace_duration" and kw.get("fun_name") == "_forces_core":
+            traces.append(duration)
+
+    jax.monitoring.register_event_duration_secs_listener(listen)
+    try:
+        pts = [(V8, H, 0.01, 0.0, (0.0, 0.0, 0.0), (0, 0, 0), 0.1, 0.5),
+               (V8 + 10.0, H - 100.0, 0.02, 0.001, (0.01, 0.0, 0.0), (0.0, 0.1, 0.0), 0.12, 0.4)]
+        out = [model.forces(*p) for p in pts]
+        arrays = [tuple(jnp.asarray(a, jnp.float64) for a in p) for p in pts]
+        ref = [model.forces(*a) for a in arrays]
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listen)
+    assert len(traces) <= 1  # at most the first call's (none if this worker compiled it already)
+    for f, r in zip(out, ref):
+        np.testing.assert_array_equal(np.asarray(_outputs(f)), np.asarray(_outputs(r)))
+        assert int(f.regime) == int(r.regime)
+
+
+def test_a_vehicle_changed_by_tree_at_reuses_the_compiled_programs(veh):
+    """A parameter set with eqx.tree_at to a Python float or a weakly typed array gives a model
+    with the same jit signature as the original (PhysicsModel applies vehicle.canonical), so
+    jitted functions of the model are traced once, not once per vehicle (or per value)."""
+    traces = []
+
+    @eqx.filter_jit
+    def f(m):
+        traces.append(1)
+        return m.vehicle.x_cg * m.mass + jnp.sum(m.omega)
+
+    base = PhysicsModel(veh)
+    ref = float(f(base))
+    for x_cg in (57.5, jnp.asarray(57.5), 57.6):
+        m = PhysicsModel(eqx.tree_at(lambda v: v.x_cg, veh, x_cg))
+        assert float(f(m)) == pytest.approx(ref + (float(x_cg) - float(veh.x_cg)) * float(m.mass),
+                                            rel=1e-12)
+    assert len(traces) == 1
+
+
 @pytest.mark.slow
 def test_gradients_wrt_vehicle_parameters(veh):
     """d(weighted L, D, T, M, N)/d(vehicle) by AD (through the beam eigenproblem, geometry,
@@ -374,7 +423,10 @@ def test_gradients_wrt_vehicle_parameters(veh):
                     ("eta_c", 1e-5), ("T_wall", 1e-1), ("tau_1L", 1e-6), ("h_i", 1e-4),
                     ("A_n", 1e-5), ("h_thrust", 1e-3), ("L_f", 1e-4)):
         def at(val, name=name):
-            v = eqx.tree_at(lambda t: getattr(t, name), veh, jnp.asarray(val))
+            # the leaf's own dtype: a weakly typed jnp.asarray(float) is a new jit signature,
+            # one more compile of the whole model per parameter (issue 10)
+            v = eqx.tree_at(lambda t: getattr(t, name), veh,
+                            jnp.asarray(val, getattr(veh, name).dtype))
             if name == "L_f":  # keep the outline closed: move L_a with it
                 v = eqx.tree_at(lambda t: t.L_a, v, veh.L_a + veh.L_f - val)
             return v

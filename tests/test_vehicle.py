@@ -15,6 +15,7 @@ from jaxhsv.vehicle import (
     Vehicle,
     apply_overrides,
     calibrated_vehicle,
+    canonical,
     geometry,
     literature_vehicle,
     validate,
@@ -160,3 +161,22 @@ def test_plot_vehicle(tmp_path, veh):
 
     out = plot_vehicle(veh, tmp_path / "veh.png")
     assert out.exists() and out.stat().st_size > 1000
+
+
+def test_canonical_makes_float_and_weak_leaves_strong_arrays(veh):
+    """eqx.tree_at with a Python float (static to filter_jit) or a weakly typed array (a new
+    abstract signature) would make every program of the model compile again (issue 10)."""
+    v_float = eqx.tree_at(lambda v: v.x_cg, veh, 57.0)
+    v_weak = eqx.tree_at(lambda v: v.z_cg, veh, jnp.asarray(1.5))
+    assert isinstance(v_float.x_cg, float) and v_weak.z_cg.aval.weak_type  # the hazard is real
+    for v, name, value in ((v_float, "x_cg", 57.0), (v_weak, "z_cg", 1.5)):
+        c = canonical(v)
+        leaf = getattr(c, name)
+        assert isinstance(leaf, jax.Array) and not leaf.aval.weak_type
+        assert leaf.dtype == veh.m.dtype and float(leaf) == value
+        # the signature filter_jit sees equals the original vehicle's
+        assert (jax.tree_util.tree_structure(eqx.partition(c, eqx.is_array)[1])
+                == jax.tree_util.tree_structure(eqx.partition(veh, eqx.is_array)[1]))
+        assert ([(x.shape, x.dtype, x.aval.weak_type) for x in jax.tree_util.tree_leaves(c)]
+                == [(x.shape, x.dtype, x.aval.weak_type) for x in jax.tree_util.tree_leaves(veh)])
+    assert canonical(veh) is veh  # nothing to change: the same object

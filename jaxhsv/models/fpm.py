@@ -37,7 +37,7 @@ from ..aero import (
     state_from_turn,
     surface_velocity,
 )
-from ..vehicle import Vehicle
+from ..vehicle import Vehicle, canonical
 from ._surfaces import Aftbody, Elevator, FlatPanels, Surfaces, _weights, build_surfaces, resolve
 from .base import AbstractModel, Forces
 
@@ -348,6 +348,35 @@ def _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
         check_range("V/a (Mach)", float(np.asarray(V)) / a, 1.0, None, lo_open=True)
 
 
+def _canonical_inputs(*args):
+    """The flight-condition arguments as arrays with a fixed jit signature (issue 10).
+
+    ``equinox.filter_jit`` holds a Python float static, so ``forces(..., Q=0.0, ...)`` would
+    compile the whole model again for every new value, and a weakly typed array is a signature
+    of its own. Python scalars, lists/tuples (``eta=(0, 0, 0)``) and weakly typed arrays become
+    strongly typed arrays of the arguments' common float dtype (``jnp.result_type``: the strong
+    arrays' dtype, else JAX's default float), which is the dtype they would have been promoted
+    to anyway. Strongly typed arrays are passed through untouched; under a trace nothing is done
+    (the model is inlined there and has no signature of its own).
+    """
+    if any(isinstance(a, jax.core.Tracer) for a in args):
+        return args
+    as_arr = [np.asarray(a) if isinstance(a, (list, tuple)) else a for a in args]
+    # lists / tuples count as Python scalars (weak), as they would inside the model
+    dtype = jnp.result_type(float, *[a for a in args if not isinstance(a, (list, tuple))])
+
+    def fix(a, arr):
+        if isinstance(a, (list, tuple)):
+            return jnp.asarray(arr, dtype)
+        if isinstance(a, (bool, np.bool_, np.generic, np.ndarray)):
+            return a  # NumPy values are dynamic, strongly typed arguments already
+        if isinstance(a, (int, float)) or (isinstance(a, jax.Array) and a.aval.weak_type):
+            return jnp.asarray(a, dtype)
+        return a
+
+    return tuple(fix(a, arr) for a, arr in zip(args, as_arr))
+
+
 def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     """Forces, moment and generalised forces of the physics-based model at one point.
 
@@ -379,7 +408,8 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
     _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
     if not isinstance(vehicle, Vehicle):
         raise ValueError(f"vehicle must be a jaxhsv.vehicle.Vehicle; got {type(vehicle).__name__}")
-    return _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
+    return _physics_jit(canonical(vehicle),
+                        *_canonical_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi))
 
 
 @top_filter_jit
@@ -414,6 +444,9 @@ class PhysicsModel(AbstractModel):
         if not isinstance(vehicle, Vehicle):
             raise ValueError(
                 f"vehicle must be a jaxhsv.vehicle.Vehicle; got {type(vehicle).__name__}")
+        # Python-float or weakly typed leaves (e.g. from eqx.tree_at) would make every program
+        # of the model compile again for this vehicle; canonical() makes them plain arrays.
+        vehicle = canonical(vehicle)
         self.vehicle = vehicle
         self.modes, self.surfaces = _build(vehicle) if _parts is None else _parts
 
@@ -445,4 +478,4 @@ class PhysicsModel(AbstractModel):
     def forces(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
         """Forces at one point; see `physics_forces` for units, ranges and outputs."""
         _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
-        return _core_jit(self, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
+        return _core_jit(self, *_canonical_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi))

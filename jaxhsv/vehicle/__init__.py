@@ -9,6 +9,7 @@ from ._vehicle import (
     Vehicle as Vehicle,
     apply_overrides as apply_overrides,
     calibrated_vehicle as calibrated_vehicle,
+    canonical as canonical,
     geometry as geometry,
     literature_vehicle as literature_vehicle,
     make_vehicle as make_vehicle,

@@ -185,6 +185,38 @@ def _point_in_polygon(px, py, poly):
     return inside
 
 
+def canonical(vehicle: Vehicle) -> Vehicle:
+    """The same vehicle with every floating-point leaf a strongly typed array (issue 10).
+
+    A leaf set by ``eqx.tree_at(lambda v: v.x_cg, veh, 57.0)`` is a Python float, and one set to
+    ``jnp.asarray(57.0)`` is a *weakly typed* array. Both are legal, but a Python float is a
+    static value to ``equinox.filter_jit`` and a weak type is a different abstract signature, so
+    every program of the model would be compiled again for that vehicle (for a Python float,
+    once per value). Here such leaves become arrays of the vehicle's own float dtype (that of
+    ``m``, or JAX's default float), which changes no number: a weak or Python scalar takes the
+    dtype of the arrays it meets anyway. Tracers, integer and boolean leaves are left alone.
+    """
+    ref = vehicle.m
+    if isinstance(ref, jax.Array) and jnp.issubdtype(ref.dtype, jnp.floating):
+        dtype = ref.dtype
+    else:
+        dtype = jnp.result_type(float)
+
+    def fix(x):
+        if isinstance(x, float):
+            return jnp.asarray(x, dtype)
+        if (isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer)
+                and x.aval.weak_type and jnp.issubdtype(x.dtype, jnp.floating)):
+            return jnp.asarray(x, x.dtype)
+        return x
+
+    leaves, treedef = jax.tree_util.tree_flatten(vehicle)
+    fixed = [fix(x) for x in leaves]
+    if all(a is b for a, b in zip(leaves, fixed)):
+        return vehicle
+    return jax.tree_util.tree_unflatten(treedef, fixed)
+
+
 def validate(vehicle: Vehicle) -> Vehicle:
     """Check a concrete vehicle and raise ``ValueError`` naming the first bad parameter.
 
