@@ -136,8 +136,10 @@ def test_check_grads_both_branches_all_fields():
     d = jnp.array([0.2, -0.3, 0.05, -0.1])
     g = jnp.array([1.4, 1.2, 1.3, 1.1])
     for f in ("M2", "T_ratio", "rho_ratio"):
+        # jitted: the same function and derivatives, compiled instead of dispatched op by op
+        # (38.8 s -> 28.9 s for the three fields, cold, one run each)
         check_grads(
-            lambda m, dd, g, f=f: getattr(gas.turn(m, dd, gamma=g), f),
+            jax.jit(lambda m, dd, g, f=f: getattr(gas.turn(m, dd, gamma=g), f)),
             (M, d, g),
             order=2,
             modes=("fwd", "rev"),

@@ -9,6 +9,8 @@
   message naming the residual that failed.
 """
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -27,10 +29,21 @@ from jaxhsv.vehicle import calibrated_vehicle  # noqa: E402
 
 
 BATCH = 16  # one compiled program for every example (fixed shapes)
-MODEL = PhysicsModel(calibrated_vehicle())
-FORCES = jax.jit(jax.vmap(lambda x: (lambda f: (jnp.concatenate(
-    [jnp.stack([f.L, f.D, f.T, f.M]), f.N]), f.regime))(
-    MODEL.forces(x[0], x[1], x[2], x[3], x[4:7], x[7:10], x[10], x[11]))))
+
+
+@functools.cache
+def _model():
+    # Built on first use, not at import: every xdist worker imports this module while collecting,
+    # and both compiling the vehicle precompute there at once was ~5 s each (issue 10).
+    return PhysicsModel(calibrated_vehicle())
+
+
+@functools.cache
+def _forces():
+    model = _model()  # concrete: built before the trace below, never inside it
+    return jax.jit(jax.vmap(lambda x: (lambda f: (jnp.concatenate(
+        [jnp.stack([f.L, f.D, f.T, f.M]), f.N]), f.regime))(
+        model.forces(x[0], x[1], x[2], x[3], x[4:7], x[7:10], x[10], x[11]))))
 
 garbage = st.sampled_from([np.nan, np.inf, -np.inf, 0.0, -1.0, 1e30, -1e30])
 
@@ -54,7 +67,7 @@ point = st.tuples(
 @given(st.lists(point, min_size=BATCH, max_size=BATCH))
 def test_invalid_points_are_nan_with_a_flag_never_plausible(rows):
     x = jnp.asarray(np.array(rows, dtype=float))
-    out, regime = FORCES(x)  # must not raise
+    out, regime = _forces()(x)  # must not raise
     out, regime = np.asarray(out), np.asarray(regime)
     invalid = (regime & int(INVALID)) != 0
     assert np.all(np.isnan(out[invalid])), "an invalid point returned a number"
@@ -66,10 +79,10 @@ def test_invalid_points_are_nan_with_a_flag_never_plausible(rows):
 @settings(max_examples=12, deadline=None, derandomize=True)
 @given(st.floats(7.0, 10.0), st.floats(75000.0, 95000.0))
 def test_trim_converged_means_small_residual_else_a_reason(mach, alt):
-    r = trim(MODEL, mach=mach, altitude=alt)
+    r = trim(_model(), mach=mach, altitude=alt)
     if bool(r.converged):
         assert float(r.residual_norm) <= float(r.tol)
-        xdot = np.asarray(eom(MODEL, r.x, r.u))
+        xdot = np.asarray(eom(_model(), r.x, r.u))
         assert abs(xdot[0]) / units.G0 < 1e-6 and abs(xdot[2]) < 1e-6  # independent check
     else:
         assert int(r.result) != 0
