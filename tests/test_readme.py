@@ -30,6 +30,13 @@ def test_readme_has_the_three_examples():
 def test_readme_example_runs(index, tmp_path):
     code = _python_blocks()[index]
     env = dict(os.environ, JAX_ENABLE_X64="1", MPLBACKEND="Agg")
+    cache = os.environ.get("JAXHSV_CACHE_DIR", "off")  # the run's shared cache (conftest.py)
+    if cache.lower() != "off":
+        # JAX's persistent compilation cache, as the README's "Compile time" section shows a
+        # user how: the example then loads the programs other tests of this run compiled (or
+        # leaves its own for them) instead of compiling the model again (example 1: 27.7 s
+        # cold, 9.0 s warm). The code run is the README's, unchanged.
+        env.update(JAX_COMPILATION_CACHE_DIR=cache, JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0")
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
         timeout=1800,
