@@ -64,7 +64,7 @@ def test_trim_derivative_vs_resolved_trims(vehicle, model, tr):
         return jnp.stack([r.alpha, r.delta_e, r.phi])
 
     x0 = vehicle.x_cg
-    J = np.asarray(jax.jacfwd(unknowns)(x0))
+    J = np.asarray(jax.jit(jax.jacfwd(unknowns))(x0))  # jitted, as README example 3 advises
     h = 1e-3  # ft
     fd = (np.asarray(unknowns(x0 + h)) - np.asarray(unknowns(x0 - h))) / (2 * h)
     np.testing.assert_allclose(J, fd, rtol=1e-5)
