@@ -135,7 +135,11 @@ def simulate(
             (n_t, 2) on ``input_times`` (linearly interpolated), or a callable ``t -> u``.
             Default zero (then ``feedback`` must supply the whole input).
         feedback: optional state feedback ``(t, x) -> u`` added to the open-loop part, e.g.
-            ``lambda t, x: -K @ (x - x_trim)``.
+            ``lambda t, x: -K @ (x - x_trim)``. A callable ``inputs`` or ``feedback`` is part
+            of the compiled program's key, by identity: a new ``lambda`` on every call compiles
+            the rollout again every call. Keep one function object, with its changing
+            numbers (gains, amplitudes) passed as arrays through an ``equinox.Module`` or
+            ``jax.tree_util.Partial``, to reuse the program.
         input_times: times [s] of an input array, shape (n_t,).
         dt: step [s] (fixed-step default 0.01 s; with ``adaptive`` the initial step).
         n_save: number of equally spaced saved points including t = 0 and ``t_final``
