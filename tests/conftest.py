@@ -3,6 +3,7 @@ persistent XLA compilation cache shared by the pytest-xdist workers and the CLI 
 run, so the large physics-model programs compile once per run (not once per process).
 """
 
+import contextlib
 import os
 import pathlib
 
@@ -19,6 +20,7 @@ else:
 
 import jaxhsv  # noqa: E402,F401,I001  (applies its XLA compile flag before any backend starts)
 import jax  # noqa: E402
+import pytest  # noqa: E402
 
 
 jax.config.update("jax_enable_x64", True)
@@ -89,3 +91,26 @@ if _compile_log_dir:
 
 def pytest_runtest_setup(item):
     _current_test["id"] = item.nodeid
+
+
+@pytest.fixture
+def count_traces():
+    """``with count_traces("fun") as traces:`` collects one entry per JAX trace of the function
+    named ``fun`` inside the block (a ``jax.monitoring`` listener, removed on exit): a test that
+    a call reuses a compiled program instead of tracing the model again."""
+
+    @contextlib.contextmanager
+    def counting(fun_name):
+        traces = []
+
+        def listen(event, duration, **kw):
+            if event == "/jax/core/compile/jaxpr_trace_duration" and kw.get("fun_name") == fun_name:
+                traces.append(duration)
+
+        jax.monitoring.register_event_duration_secs_listener(listen)
+        try:
+            yield traces
+        finally:
+            jax.monitoring.unregister_event_duration_listener(listen)
+
+    return counting

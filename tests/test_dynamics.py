@@ -230,7 +230,7 @@ def test_rollout_gradient_vs_fd_and_explicit_adjoint(parker_trim):
         assert float(g_new[j]) == pytest.approx(fd, rel=1e-5), j
 
 
-def test_feedback_as_partial_reuses_the_rollout_program_and_lambdas_do_not():
+def test_feedback_as_partial_reuses_the_rollout_program_and_lambdas_do_not(count_traces):
     """simulate's docstring: a callable is keyed by identity, so a new lambda per call compiles
     the rollout again; one function with its gains as array arguments (jax.tree_util.Partial)
     is traced once, and gives the lambda's numbers."""
@@ -238,25 +238,16 @@ def test_feedback_as_partial_reuses_the_rollout_program_and_lambdas_do_not():
 
     m = ParkerCOM()
     tr = trim(m, mach=8.0, altitude=85000.0)
-    traces = []
-
-    def listen(event, duration, **kw):
-        if event == "/jax/core/compile/jaxpr_trace_duration" and kw.get("fun_name") == "_simulate_core":
-            traces.append(duration)
-
     def fb(k, t, x):
         return jnp.stack([-k * (x[1] - tr.x[1]), 0.0 * k]) + tr.u
 
-    jax.monitoring.register_event_duration_secs_listener(listen)
-    try:
+    with count_traces("_simulate_core") as traces:
         lam = [simulate(m, tr.x + 0.001, 0.2, feedback=lambda t, x, k=k: fb(k, t, x)).xs
                for k in (0.1, 0.2)]
         n_lambda = len(traces)
         par = [simulate(m, tr.x + 0.001, 0.2, feedback=Partial(fb, jnp.asarray(k))).xs
                for k in (0.1, 0.2)]
         n_partial = len(traces) - n_lambda
-    finally:
-        jax.monitoring.unregister_event_duration_listener(listen)
     assert n_lambda == 2 and n_partial == 1
     for a, b in zip(lam, par):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=0)

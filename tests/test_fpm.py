@@ -359,26 +359,17 @@ def test_float32_in_float32_out(model, single):
     np.testing.assert_allclose(np.asarray(f32.N), np.asarray(f64.N), atol=1e-5 * 1e4)
 
 
-def test_python_scalars_and_tuples_do_not_recompile_the_forces(model):
+def test_python_scalars_and_tuples_do_not_recompile_the_forces(model, count_traces):
     """equinox.filter_jit holds a Python float static: before issue 10's fix every new value of
     a float argument (Q=0.0, alpha=0.02, ...) traced and compiled the whole model again. The
     public forces() makes them strongly typed arrays, so they share one program with array
     inputs, and the numbers are those of the array call, bit for bit."""
-    traces = []
-
-    def listen(event, duration, **kw):
-        if event == "/jax/core/compile/jaxpr_trace_duration" and kw.get("fun_name") == "_forces_core":
-            traces.append(duration)
-
-    jax.monitoring.register_event_duration_secs_listener(listen)
-    try:
+    with count_traces("_forces_core") as traces:
         pts = [(V8, H, 0.01, 0.0, (0.0, 0.0, 0.0), (0, 0, 0), 0.1, 0.5),
                (V8 + 10.0, H - 100.0, 0.02, 0.001, (0.01, 0.0, 0.0), (0.0, 0.1, 0.0), 0.12, 0.4)]
         out = [model.forces(*p) for p in pts]
         arrays = [tuple(jnp.asarray(a, jnp.float64) for a in p) for p in pts]
         ref = [model.forces(*a) for a in arrays]
-    finally:
-        jax.monitoring.unregister_event_duration_listener(listen)
     assert len(traces) <= 1  # at most the first call's (none if this worker compiled it already)
     for f, r in zip(out, ref):
         np.testing.assert_array_equal(np.asarray(_outputs(f)), np.asarray(_outputs(r)))

@@ -361,20 +361,18 @@ def _canonical_inputs(*args):
     """
     if any(isinstance(a, jax.core.Tracer) for a in args):
         return args
-    as_arr = [np.asarray(a) if isinstance(a, (list, tuple)) else a for a in args]
     # lists / tuples count as Python scalars (weak), as they would inside the model
     dtype = jnp.result_type(float, *[a for a in args if not isinstance(a, (list, tuple))])
 
-    def fix(a, arr):
-        if isinstance(a, (list, tuple)):
-            return jnp.asarray(arr, dtype)
-        if isinstance(a, (bool, np.bool_, np.generic, np.ndarray)):
+    def fix(a):
+        if isinstance(a, (bool, np.generic, np.ndarray)):
             return a  # NumPy values are dynamic, strongly typed arguments already
-        if isinstance(a, (int, float)) or (isinstance(a, jax.Array) and a.aval.weak_type):
+        if (isinstance(a, (int, float, list, tuple))
+                or (isinstance(a, jax.Array) and a.aval.weak_type)):
             return jnp.asarray(a, dtype)
         return a
 
-    return tuple(fix(a, arr) for a, arr in zip(args, as_arr))
+    return tuple(fix(a) for a in args)
 
 
 def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
