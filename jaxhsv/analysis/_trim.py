@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _aot
+from .._ad import linear_matrix
 from .._jit import top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
@@ -418,7 +419,7 @@ def _solve_traced(model, V, h, z0, lo, hi, max_steps, newton):
         return out.z, (ev, out.k.astype(dt), out.step_hit.astype(dt))
 
     def tangent_solve(g, y):
-        return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+        return jnp.linalg.solve(linear_matrix(g, y.shape[0], y.dtype), y)
 
     z, (ev, k, hit) = jax.lax.custom_root(F, z0, solve, tangent_solve, has_aux=True)
     ev = eqx.tree_at(lambda e: e.regime, ev, ev.regime.astype(jnp.int32))

@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import _aot
+from .._ad import jacfwd_columns
 from ..models.base import AbstractModel, Forces
 
 
@@ -137,9 +138,11 @@ eom_jit = eqx.filter_jit(eom)
 def eom_jacobian(model: AbstractModel, x, u):
     """State derivative and its Jacobians from one trace of the model (the shared kernel).
 
-    ``jax.jacfwd(..., has_aux=True)`` returns the value as auxiliary output of the same forward
-    pass, so a program that needs f, A and B holds one copy of the model's graph (STYLE: value
-    and Jacobian together). Trim (every iteration), linearisation and the envelope use it.
+    ``jaxhsv._ad.jacfwd_columns(..., has_aux=True)`` (forward mode, one column per loop
+    iteration; the same numbers as ``jax.jacfwd`` to rounding, compiled in less than half the
+    time) returns the value as auxiliary output of the same forward pass, so a program that
+    needs f, A and B holds one copy of the model's graph (STYLE: value and Jacobian together).
+    Trim (every iteration), linearisation and the envelope use it.
 
     Args:
         model: any ``AbstractModel``.
@@ -158,7 +161,7 @@ def eom_jacobian(model: AbstractModel, x, u):
         xdot, forces = eom_and_forces(model, z[:n_x], z[n_x:])
         return xdot, (xdot, forces.regime)
 
-    J, (xdot, regime) = jax.jacfwd(f, has_aux=True)(jnp.concatenate([x, u]))
+    J, (xdot, regime) = jacfwd_columns(f, jnp.concatenate([x, u]), has_aux=True)
     return xdot, J[:, :n_x], J[:, n_x:], jnp.asarray(regime, jnp.int32)
 
 
