@@ -28,11 +28,12 @@ import sys
 import time
 
 
-PROGRAMS = ("forces", "jacfwd_forces", "trim", "linearize", "simulate_step", "rollout_200",
+PROGRAMS = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize", "simulate_step", "rollout_200",
             "rollout_200_grad", "database_chunk")
 
 #: Issue 10 targets (seconds of XLA compile; None = no target for that program).
-COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "rollout_200_grad": 10.0}
+COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "jac_columns_forces": 4.0,
+                   "rollout_200_grad": 10.0}
 
 
 def _count_eqns(jaxpr):
@@ -68,14 +69,21 @@ def _programs(name):
 
     if name == "forces":
         return jax.jit(forces), pt, 1
-    if name == "jacfwd_forces":
+    if name in ("jacfwd_forces", "jac_columns_forces"):
+        # the same Jacobian two ways: jax.jacfwd (vmapped tangents) and the library's
+        # jaxhsv._ad.jacfwd_columns (one column per lax.map iteration), which the trim and
+        # linearize kernel uses
+        from jaxhsv._ad import jacfwd_columns
+
+        jac = jax.jacfwd if name == "jacfwd_forces" else lambda g: lambda z: jacfwd_columns(g, z)
+
         def jf(V, h, a, Q, e, ed, d, p):
             z = jnp.concatenate([jnp.stack([V, a, Q, d, p]), e, ed])
 
             def g(z):
                 f = model.forces(z[0], h, z[1], z[2], z[5:8], z[8:11], z[3], z[4])
                 return jnp.concatenate([jnp.stack([f.L, f.D, f.T, f.M]), f.N])
-            return jax.jacfwd(g)(z)
+            return jac(g)(z)
         return jax.jit(jf), pt, 1
     if name == "trim":
         lo, hi = TrimBounds().arrays()
@@ -262,7 +270,7 @@ def run_end_to_end():
 
 def run(quick: bool = False, programs=None):
     rows = []
-    names = PROGRAMS if not quick else ("forces", "jacfwd_forces", "trim")
+    names = PROGRAMS if not quick else ("forces", "jacfwd_forces", "jac_columns_forces", "trim")
     if programs:
         names = tuple(n for n in PROGRAMS if n in programs)
     env = dict(os.environ, JAX_ENABLE_X64="1", JAXHSV_CACHE_DIR="off")
