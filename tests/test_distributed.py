@@ -122,9 +122,52 @@ def test_rank_1_keeps_its_executables_and_reuses_them(tmp_path):
     _assert_same_arrays(tmp_path / "a.npz", tmp_path / "b.npz")
 
 
-def test_chunked_envelope_equals_one_call_bit_for_bit(tmp_path):
+#: The linearisation and the trim unknowns: each entry to 1e-12 of itself (plus 1e-14 of its
+#: array's largest entry, for entries that are zero or nearly so).
+_PRIMARY = ("A", "B", "C", "D", "poles", "trim_alpha", "trim_delta_e", "trim_phi", "trim_eta",
+            "trim_V", "trim_h", "trim_mach", "trim_x", "trim_u", "trim_cond", "trim_A", "trim_B")
+
+
+def _assert_envelopes_agree(a, b, converged):
+    """Same arrays to rounding. Integer and bool arrays and the NaN patterns are equal. The
+    ``_PRIMARY`` floats agree entrywise to 1e-12 relative (plus 1e-14 of the array's largest
+    finite entry); the rest -- residuals of converged trims, transmission zeros and mode
+    properties, which are rounding noise or ill-conditioned where they are near zero -- to
+    1e-10 of the array's largest finite entry plus 1e-13. Complex arrays (poles, zeros, mode
+    eigenvalues) are compared as sorted real and sorted imaginary parts: the two members of a
+    conjugate pair can swap places when their real parts differ in the last bit.
+    ``trim_worst`` (the index of the largest residual entry) is compared at the points that
+    did not converge only: at a converged point the entries are rounding noise, and so is
+    their argmax."""
+    assert sorted(a) == sorted(b)
+    for name in a:
+        x, y = np.asarray(a[name]), np.asarray(b[name])
+        assert x.dtype == y.dtype and x.shape == y.shape, name
+        if name == "trim_worst":
+            assert np.array_equal(x[~converged], y[~converged]), name
+            continue
+        if x.dtype.kind not in "fc":
+            assert np.array_equal(x, y), name
+            continue
+        assert np.array_equal(np.isnan(x), np.isnan(y)), name
+        if x.dtype.kind == "c":
+            x = np.concatenate([np.sort(x.real, -1), np.sort(x.imag, -1)], -1)
+            y = np.concatenate([np.sort(y.real, -1), np.sort(y.imag, -1)], -1)
+        fin = np.isfinite(x)
+        scale = np.max(np.abs(x[fin])) if fin.any() else 0.0
+        if name in _PRIMARY:
+            rtol, atol = 1e-12, 1e-14 * scale
+        else:
+            rtol, atol = 0.0, 1e-10 * scale + 1e-13
+        np.testing.assert_allclose(y[fin], x[fin], rtol=rtol, atol=atol, err_msg=name)
+
+
+def test_chunked_envelope_equals_one_call_to_rounding(tmp_path):
     # Chunks are altitude columns, so the continuation in Mach (which runs up each column)
-    # is the same as in the whole grid: bit-identical, failures and their reasons included.
+    # is the same as in the whole grid: the same solver path at every point, the same
+    # failures and reasons, iteration counts and result codes. The floats agree to rounding,
+    # not bit for bit: XLA:CPU vectorises a batch of 1, 2 and 5 altitude columns differently
+    # (measured: at most 4e-16 of each array's scale on A, B and the trims).
     m = get_model("parker-com")
     ms, hs = np.linspace(6.0, 9.0, 6), np.linspace(75000.0, 100000.0, 5)
     whole = linearize_envelope(m, ms, hs)
@@ -133,9 +176,7 @@ def test_chunked_envelope_equals_one_call_bit_for_bit(tmp_path):
         env = linearize_envelope_chunked(
             m, ms, hs, partial_dir=tmp_path / f"p{k}", chunk_altitudes=k
         )
-        a, b = whole.arrays(), env.arrays()
-        for name in a:
-            assert np.array_equal(a[name], b[name], equal_nan=True), (k, name)
+        _assert_envelopes_agree(whole.arrays(), env.arrays(), np.asarray(whole.converged))
         assert env.reasons == whole.reasons
     assert sorted(os.listdir(tmp_path / "p1")) == [f"chunk_{i:06d}.npz" for i in range(5)] + [
         "manifest.json"
@@ -286,8 +327,8 @@ def test_envelope_sigkill_worker_then_resume_gives_same_arrays(tmp_path):
 @pytest.mark.slow
 @pytest.mark.xdist_group("distributed_fpm")  # no timing bounds: may overlap the group above
 def test_fpm_envelope_two_local_processes_equal_one_and_jaxhsv_trim(tmp_path):
-    # Chunked == one call is checked bit for bit on Parker's COM
-    # (test_chunked_envelope_equals_one_call_bit_for_bit); here one chunked run against the same
+    # Chunked == one call is checked to rounding on Parker's COM
+    # (test_chunked_envelope_equals_one_call_to_rounding); here one chunked run against the same
     # chunks from two processes, and the CLI trim, so the physics model's envelope programs
     # compile once (issue 10: the unchunked run was a third compile, ~25 s).
     one, two = (tmp_path / f"{n}.npz" for n in ("one", "two"))

@@ -420,11 +420,14 @@ def linearize_envelope_chunked(
     A chunk is every Mach value at ``chunk_altitudes`` consecutive altitudes, so the
     continuation in Mach of ``trim_envelope`` (each point warm-started from the same altitude
     one Mach row down) runs inside a chunk exactly as in the whole grid: every point gets the
-    same solver path, and the assembled arrays equal one ``linearize_envelope`` call: bit for
-    bit on Parker's COM with failing points (tested); on the physics-based model the trims are
-    bit-identical and a few entries of A differ by 1 ulp (measured on a 2 x 2 grid, one chunk
-    vs two: XLA:CPU vectorises a batch of 2 and of 4 points differently), which can swap the
-    order of a complex-conjugate pair of zeros. A grid of at most ``CHUNK_POINTS`` points is one
+    same solver path, and the assembled arrays equal one ``linearize_envelope`` call with the
+    same converged points, failure reasons, iteration counts and result codes, and the floats
+    equal to rounding, not bit for bit: XLA:CPU vectorises a batch of 1, 2 or 5 altitude
+    columns differently (measured on Parker's COM, 6 x 5 grid with failing points, 1 and 2
+    chunks: at most 4e-16 of each array's largest entry on A, B and the trims; tested to
+    1e-12). A last-bit difference can swap the order of a complex-conjugate pair of zeros.
+    (Before the Jacobian became a loop over columns, issue 10, Parker's COM happened to be
+    bit-identical at these batch sizes; a batch of 1 against 30 was not even then.) A grid of at most ``CHUNK_POINTS`` points is one
     chunk by default, i.e. exactly one ``linearize_envelope`` call. For a given chunking the
     result does not depend on the number of processes (tested bit for bit). The last chunk is
     padded by repeating its last altitude (one compilation for all chunks) and trimmed after.
