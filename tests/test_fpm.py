@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from jaxhsv import units
+from jaxhsv._ad import jacfwd_columns
 from jaxhsv._results import INVALID, Regime
 from jaxhsv.aero import chavez_schmidt_integrals, chavez_schmidt_pressure
 from jaxhsv.atmosphere import us76
@@ -289,7 +290,9 @@ def test_bad_concrete_inputs_raise(veh, kw, match):
 
 @pytest.fixture(scope="module")
 def jac_fun(model):
-    return jax.jit(jax.jacfwd(lambda m, x: _outputs(m.forces(*unpack(x))), argnums=1))
+    # forward mode one column per loop iteration, as the trim and linearize kernel does it
+    # (jaxhsv._ad; the same derivative rules as jax.jacfwd, less than half its compile time)
+    return jax.jit(lambda m, x: jacfwd_columns(lambda x: _outputs(m.forces(*unpack(x))), x))
 
 
 # Finite-difference steps: 1e-5 of the Table 1 range width for V, alpha, delta_e, phi; 1 ft;
