@@ -135,16 +135,18 @@ def test_check_grads_both_branches_all_fields():
     M = jnp.array([2.0, 4.0, 6.0, 1.5])
     d = jnp.array([0.2, -0.3, 0.05, -0.1])
     g = jnp.array([1.4, 1.2, 1.3, 1.1])
-    for f in ("M2", "T_ratio", "rho_ratio"):
-        # jitted: the same function and derivatives, compiled instead of dispatched op by op
-        # (38.8 s -> 28.9 s for the three fields, cold, one run each)
-        check_grads(
-            jax.jit(lambda m, dd, g, f=f: getattr(gas.turn(m, dd, gamma=g), f)),
-            (M, d, g),
-            order=2,
-            modes=("fwd", "rev"),
-            eps=1e-6,
-        )
+    # The three fields stacked into one output: check_grads projects it on random tangents and
+    # cotangents, so a wrong derivative of any one field fails, and one set of programs is
+    # compiled instead of three; jitted, so they are compiled rather than dispatched op by op
+    # (cold, one run each: one jitted function per field 25.5 s, stacked 17.3 s).
+    check_grads(
+        jax.jit(lambda m, dd, g: jnp.stack(
+            [getattr(gas.turn(m, dd, gamma=g), f) for f in ("M2", "T_ratio", "rho_ratio")])),
+        (M, d, g),
+        order=2,
+        modes=("fwd", "rev"),
+        eps=1e-6,
+    )
 
 
 def test_flags_nan_and_never_raise():
