@@ -69,22 +69,36 @@ def forces_at(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     return jax.tree_util.tree_map(lambda a: np.asarray(a)[:n], f)
 
 
-def _sweep(vehicle, alphas, eta, eta_dot, **opts):
+def _sweep(vehicle, alphas, eta, eta_dot):
+    """One sweep in alpha of the viscous, unsteady model, and the same forces without skin
+    friction from its own breakdown.
+
+    The viscous option only adds a "viscous" category of surface loads (`jaxhsv.models.fpm`:
+    no state, regime flag or other force depends on it), so the inviscid model's totals are
+    the rigid and unsteady categories of the same evaluation: one compiled program serves the
+    four curves of Figures 4-5 and Figure 6 (issue 10: the second options set was a second
+    program, ~7.5 s of the report's cold aero step). Tested against the inviscid model itself
+    (tests/test_fpm_figures.py)."""
     from ..atmosphere import us76
     from ..models.fpm import PhysicsModel
     from ..units import DEG
     from ..vehicle import with_options
 
-    model = PhysicsModel(with_options(vehicle, **opts))
+    model = PhysicsModel(with_options(vehicle, viscous=True, unsteady=True))
     V = MACH * float(us76(ALT_FT).a)
     a = np.asarray(alphas, float)
     f = forces_at(model, V, ALT_FT, a, 0.0, eta, eta_dot, DELTA_E_DEG * DEG, PHI)
-    # steady-inviscid ("rigid") force of each surface (SURFACE_NAMES), to explain the drag
     ex = f.extras
-    fx = ex.get("Fx_rigid", np.full((a.size, 5), np.nan))
-    fz = ex.get("Fz_rigid", np.full((a.size, 5), np.nan))
-    Ds = -fx * np.cos(a)[:, None] - fz * np.sin(a)[:, None]
-    return f.L, f.D, f.T, f.regime, Ds
+    ca, sa = np.cos(a), np.sin(a)
+    fx = np.sum(ex["Fx_rigid"], axis=-1) + np.sum(ex["Fx_unsteady"], axis=-1)
+    fz = np.sum(ex["Fz_rigid"], axis=-1) + np.sum(ex["Fz_unsteady"], axis=-1)
+    # steady-inviscid ("rigid") drag of each surface (SURFACE_NAMES), to explain the drag
+    Ds = -ex["Fx_rigid"] * ca[:, None] - ex["Fz_rigid"] * sa[:, None]
+    return {
+        "viscous": {"L": f.L, "D": f.D, "regime": f.regime},
+        "inviscid": {"L": fx * sa - fz * ca, "D": -fx * ca - fz * sa, "regime": f.regime},
+        "D_by_surface": Ds,
+    }
 
 
 def figure4_5_data(vehicle, alpha_deg=None):
@@ -113,15 +127,14 @@ def figure4_5_data(vehicle, alpha_deg=None):
             eta_dot=ETA_DOT_FLEX,
         ),
     }
-    for visc in (False, True):
-        for flex in (False, True):
-            eta = ETA_T7 if flex else (0.0, 0.0, 0.0)
-            eta_dot = ETA_DOT_FLEX if flex else (0.0, 0.0, 0.0)
-            L, D, _, reg, Ds = _sweep(vehicle, a * DEG, eta, eta_dot, viscous=visc, unsteady=True)
-            key = f"{'flexible' if flex else 'rigid'}_{'viscous' if visc else 'inviscid'}"
-            out[key] = {"L": L, "D": D, "regime": reg}
-            if key == "rigid_inviscid":
-                out[key]["D_by_surface"] = Ds
+    for flex in (False, True):
+        eta = ETA_T7 if flex else (0.0, 0.0, 0.0)
+        eta_dot = ETA_DOT_FLEX if flex else (0.0, 0.0, 0.0)
+        sw = _sweep(vehicle, a * DEG, eta, eta_dot)
+        for visc in ("inviscid", "viscous"):
+            out[f"{'flexible' if flex else 'rigid'}_{visc}"] = sw[visc]
+        if not flex:
+            out["rigid_inviscid"]["D_by_surface"] = sw["D_by_surface"]
     return out
 
 
