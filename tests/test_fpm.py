@@ -409,10 +409,13 @@ def test_gradients_wrt_vehicle_parameters(veh):
     def scalar(v):
         return jnp.dot(w, _outputs(PhysicsModel(v).forces(*unpack(jnp.asarray(x)))))
 
-    g = eqx.filter_jit(eqx.filter_grad(scalar))(veh)
+    # One program for the gradient and the finite differences' values (value_and_grad): a
+    # separate forward program was a second compile of the model and its precompute (issue 10).
+    vg = eqx.filter_jit(eqx.filter_value_and_grad(scalar))
+    g = vg(veh)[1]
     leaves = jax.tree_util.tree_leaves(eqx.filter(g, eqx.is_inexact_array))
     assert all(np.all(np.isfinite(np.asarray(a))) for a in leaves)
-    sj = eqx.filter_jit(scalar)
+    sj = lambda v: vg(v)[0]
     for name, h in (("x_cg", 1e-3), ("z_cg", 1e-3), ("c_e", 1e-3), ("x_hinge", 1e-3),
                     ("eta_c", 1e-5), ("T_wall", 1e-1), ("tau_1L", 1e-6), ("h_i", 1e-4),
                     ("A_n", 1e-5), ("h_thrust", 1e-3), ("L_f", 1e-4)):
