@@ -21,11 +21,13 @@ program holds one copy of the model's graph and the diagnostics at the returned 
 Jacobian condition number, A and B) need no further evaluation. (The optimistix solvers this
 replaced inlined the model about five times per iteration: issue 10.) Convergence is decided
 *here*, from the residual at the returned point, never from the iteration's stopping rule
-alone. Derivatives of the trim with respect to any model parameter, V or h come from
-``jax.lax.custom_root`` (implicit function theorem), i.e. they are exact for the converged trim.
+alone. Derivatives of the trim with respect to any model parameter, V or h come from the
+implicit function theorem (a ``jax.custom_jvp`` around the loop that reuses the loop's own last
+Jacobian, ``_implicit_solve``), i.e. they are exact for the converged trim.
 """
 
 import enum
+import functools
 
 import equinox as eqx
 import jax
@@ -33,7 +35,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _aot
-from .._ad import linear_matrix
 from .._jit import top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
@@ -398,32 +399,52 @@ def _loop_update(s: _LoopState, ev: _Eval, lo, hi, max_steps, newton) -> _LoopSt
 
 
 def _solve_traced(model, V, h, z0, lo, hi, max_steps, newton):
-    """The iteration as one ``lax.while_loop`` (for jit/vmap/grad callers), wrapped in
-    ``lax.custom_root``: derivatives of the solution with respect to the model's arrays, V and h
-    by the implicit function theorem (the residual's Jacobian at the root, one linear solve),
-    never by differentiating through the iterations."""
-
-    def F(z):
-        return _scaled_residual(model, V, h, _to_phys(z, lo, hi))[0]
-
-    def solve(_, z_init):
-        def body(s):
-            ev = _kernel_at(model, V, h, _to_phys(s.z_try, lo, hi), eom_jacobian)
-            return _loop_update(s, ev, lo, hi, max_steps, newton)
-
-        out = jax.lax.while_loop(lambda s: ~s.done, body, _loop_init(model, z_init))
-        # custom_root gives integer/bool aux outputs integer tangents instead of float0
-        # (jax 0.10.2), which its own JVP check rejects: carry them as floats across it.
-        dt = out.z.dtype
-        ev = eqx.tree_at(lambda e: e.regime, out.ev, out.ev.regime.astype(dt))
-        return out.z, (ev, out.k.astype(dt), out.step_hit.astype(dt))
-
-    def tangent_solve(g, y):
-        return jnp.linalg.solve(linear_matrix(g, y.shape[0], y.dtype), y)
-
-    z, (ev, k, hit) = jax.lax.custom_root(F, z0, solve, tangent_solve, has_aux=True)
+    """The iteration as one ``lax.while_loop`` (for jit/vmap/grad callers), with derivatives of
+    the solution with respect to the model's arrays, V, h and the bounds by the implicit
+    function theorem (``_implicit_solve``), never by differentiating through the iterations."""
+    arrays, static = eqx.partition(model, eqx.is_array)
+    z, ev, k, hit = _implicit_solve(static, max_steps, newton, arrays, V, h, z0, lo, hi)
     ev = eqx.tree_at(lambda e: e.regime, ev, ev.regime.astype(jnp.int32))
     return z, (ev, k.astype(jnp.int32), hit.astype(bool))
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1, 2))
+def _implicit_solve(static, max_steps, newton, arrays, V, h, z0, lo, hi):
+    """The solver loop; returns (z, the last accepted evaluation, iterations, max-steps hit),
+    the integer outputs as floats (their tangents are zeros of the same dtype)."""
+    model = eqx.combine(arrays, static)
+
+    def body(s):
+        ev = _kernel_at(model, V, h, _to_phys(s.z_try, lo, hi), eom_jacobian)
+        return _loop_update(s, ev, lo, hi, max_steps, newton)
+
+    out = jax.lax.while_loop(lambda s: ~s.done, body, _loop_init(model, z0))
+    dt = out.z.dtype
+    ev = eqx.tree_at(lambda e: e.regime, out.ev, out.ev.regime.astype(dt))
+    return out.z, ev, out.k.astype(dt), out.step_hit.astype(dt)
+
+
+@_implicit_solve.defjvp
+def _implicit_solve_jvp(static, max_steps, newton, primals, tangents):
+    """dz = -(dF/dz)^-1 (dF/d(model, V, h, lo, hi) . t) at the returned z (implicit function
+    theorem for F(z) = 0). dF/dz is the loop's own last evaluation (``ev.Jp`` times the
+    diagonal d p / d z, the matrix of every Levenberg-Marquardt step), so the derivative
+    program holds the solver loop and one forward-mode evaluation of the residual, and no
+    second linearisation of the model in z (``lax.custom_root`` linearised F in z again and
+    built its matrix column by column: issue 10). The solution does not depend on the guess
+    z0; the evaluation, iteration count and flag are not differentiated (zero tangents)."""
+    arrays, V, h, z0, lo, hi = primals
+    t_arrays, tV, th, _, tlo, thi = tangents
+    z, ev, k, hit = _implicit_solve(static, max_steps, newton, arrays, V, h, z0, lo, hi)
+
+    def F(arrays, V, h, lo, hi):
+        return _scaled_residual(eqx.combine(arrays, static), V, h, _to_phys(z, lo, hi))[0]
+
+    _, dF = jax.jvp(F, (arrays, V, h, lo, hi), (t_arrays, tV, th, tlo, thi))
+    Jz = ev.Jp * _dphys_dz(z, lo, hi)[None, :]
+    dz = -jnp.linalg.solve(Jz, dF)
+    zeros = jax.tree_util.tree_map(jnp.zeros_like, (ev, k, hit))
+    return (z, ev, k, hit), (dz, *zeros)
 
 
 def _start(model, V, h, guess, lo, hi):
@@ -592,8 +613,8 @@ def trim(
         TrimError: with ``throw=True`` when the result is not ``SUCCESS``.
 
     References:
-        SPEC section 10; Levenberg (1944), Marquardt (1963); ``jax.lax.custom_root`` for the
-        implicit derivatives.
+        SPEC section 10; Levenberg (1944), Marquardt (1963); the implicit function theorem
+        for the derivatives (``_implicit_solve``).
     """
     bounds = TrimBounds() if bounds is None else bounds
     lo, hi = bounds.arrays()
