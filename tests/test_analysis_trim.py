@@ -109,6 +109,27 @@ def test_implicit_reverse_mode(model):
     assert float(g.m) == pytest.approx(float(fd), rel=1e-6)
 
 
+def test_second_derivatives_vs_differences_of_first_derivatives(model):
+    """d2(trim)/d(V, h)2 in all four mode pairs equal central differences of the gradient. The
+    implicit derivative reuses the solver loop's Jacobian (``_implicit_solve``); its change
+    with (V, h, z) has to enter the second derivative (``_loop_jacobian``): without it the
+    Hessian was 10x too small (measured when the rule was written)."""
+    def f(vh):
+        r = trim(model, velocity=vh[0], altitude=vh[1])
+        return r.alpha + 2.0 * r.delta_e + 3.0 * r.phi
+
+    vh = jnp.array([V0, H0])
+    g = jax.jit(jax.grad(f))
+    steps = np.array([1.0, 10.0])
+    fd = np.stack([(np.asarray(g(vh.at[i].add(steps[i]))) - np.asarray(g(vh.at[i].add(-steps[i]))))
+                   / (2 * steps[i]) for i in range(2)], axis=1)
+    for outer, inner in ((jax.jacfwd, jax.jacrev), (jax.jacfwd, jax.jacfwd),
+                         (jax.jacrev, jax.jacrev), (jax.jacrev, jax.jacfwd)):
+        H = np.asarray(jax.jit(outer(inner(f)))(vh))
+        np.testing.assert_allclose(H, fd, rtol=1e-6, err_msg=f"{outer.__name__}/{inner.__name__}")
+    assert np.all(np.abs(fd) > 1e-10)  # not a trivial zero
+
+
 def test_grad_under_jit_with_a_python_float_velocity(model):
     """trim(velocity=<Python float>) inside jax.jit: the concrete Mach check runs at trace time
     (it used to fail with a TracerArrayConversionError), and jit(grad) equals eager grad."""

@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _aot
+from .._ad import jacfwd_columns
 from .._jit import top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
@@ -441,10 +442,35 @@ def _implicit_solve_jvp(static, max_steps, newton, primals, tangents):
         return _scaled_residual(eqx.combine(arrays, static), V, h, _to_phys(z, lo, hi))[0]
 
     _, dF = jax.jvp(F, (arrays, V, h, lo, hi), (t_arrays, tV, th, tlo, thi))
-    Jz = ev.Jp * _dphys_dz(z, lo, hi)[None, :]
+    Jz = _loop_jacobian(static, ev.Jp * _dphys_dz(z, lo, hi)[None, :], arrays, V, h, lo, hi, z)
     dz = -jnp.linalg.solve(Jz, dF)
     zeros = jax.tree_util.tree_map(jnp.zeros_like, (ev, k, hit))
     return (z, ev, k, hit), (dz, *zeros)
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _loop_jacobian(static, Jz, arrays, V, h, lo, hi, z):
+    """The loop's dF/dz at z (its value, ``Jz``, costs nothing), with the derivative of dF/dz
+    as a function of (model, V, h, lo, hi, z): the loop's evaluation comes out with a zero
+    tangent, so without this the second derivatives of a trim (``jax.hessian``, ``jacfwd`` of
+    ``grad``) would miss the change of dF/dz. The JVP linearises the residual in z again, and
+    only runs when a derivative of the derivative is asked for (tested against central
+    differences of first derivatives)."""
+    return Jz
+
+
+@_loop_jacobian.defjvp
+def _loop_jacobian_jvp(static, primals, tangents):
+    Jz, arrays, V, h, lo, hi, z = primals
+
+    def exact(arrays, V, h, lo, hi, z):
+        def F(z):
+            return _scaled_residual(eqx.combine(arrays, static), V, h, _to_phys(z, lo, hi))[0]
+
+        return jacfwd_columns(F, z)
+
+    _, tJ = jax.jvp(exact, (arrays, V, h, lo, hi, z), tuple(tangents[1:]))
+    return Jz, tJ
 
 
 def _start(model, V, h, guess, lo, hi):
