@@ -409,6 +409,11 @@ def _solve_traced(model, V, h, z0, lo, hi, max_steps, newton):
     return z, (ev, k.astype(jnp.int32), hit.astype(bool))
 
 
+def _residual_z(static, arrays, V, h, lo, hi, z):
+    """The scaled trim residual F at the reparameterised unknowns z (the F of F(z) = 0)."""
+    return _scaled_residual(eqx.combine(arrays, static), V, h, _to_phys(z, lo, hi))[0]
+
+
 @functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1, 2))
 def _implicit_solve(static, max_steps, newton, arrays, V, h, z0, lo, hi):
     """The solver loop; returns (z, the last accepted evaluation, iterations, max-steps hit),
@@ -437,10 +442,7 @@ def _implicit_solve_jvp(static, max_steps, newton, primals, tangents):
     arrays, V, h, z0, lo, hi = primals
     t_arrays, tV, th, _, tlo, thi = tangents
     z, ev, k, hit = _implicit_solve(static, max_steps, newton, arrays, V, h, z0, lo, hi)
-
-    def F(arrays, V, h, lo, hi):
-        return _scaled_residual(eqx.combine(arrays, static), V, h, _to_phys(z, lo, hi))[0]
-
+    F = lambda arrays, V, h, lo, hi: _residual_z(static, arrays, V, h, lo, hi, z)
     _, dF = jax.jvp(F, (arrays, V, h, lo, hi), (t_arrays, tV, th, tlo, thi))
     Jz = _loop_jacobian(static, ev.Jp * _dphys_dz(z, lo, hi)[None, :], arrays, V, h, lo, hi, z)
     dz = -jnp.linalg.solve(Jz, dF)
@@ -464,10 +466,7 @@ def _loop_jacobian_jvp(static, primals, tangents):
     Jz, arrays, V, h, lo, hi, z = primals
 
     def exact(arrays, V, h, lo, hi, z):
-        def F(z):
-            return _scaled_residual(eqx.combine(arrays, static), V, h, _to_phys(z, lo, hi))[0]
-
-        return jacfwd_columns(F, z)
+        return jacfwd_columns(lambda z: _residual_z(static, arrays, V, h, lo, hi, z), z)
 
     _, tJ = jax.jvp(exact, (arrays, V, h, lo, hi, z), tuple(tangents[1:]))
     return Jz, tJ
