@@ -48,12 +48,3 @@ def jacfwd_columns(f, z, *, has_aux=False):
     cols = jax.lax.map(f_lin, jnp.eye(z.shape[0], dtype=z.dtype))  # (n, *out.shape)
     J = jnp.moveaxis(cols, 0, -1)
     return (J, aux) if has_aux else J
-
-
-def linear_matrix(g, n, dtype):
-    """Matrix of a linear function ``g`` of a length-``n`` vector: column i is ``g(e_i)``.
-
-    Same values as ``jax.jacfwd(g)(y)`` for any y (g is linear), from one loop over the unit
-    vectors instead of a vmap (module docstring).
-    """
-    return jnp.moveaxis(jax.lax.map(g, jnp.eye(n, dtype=dtype)), 0, -1)
