@@ -1,8 +1,9 @@
 """Compile budget of every public program (issue 10; STYLE "Compile budget").
 
-For each program -- the physics-model forces at one point, ``jacfwd`` of all of them, the trim,
-the linearisation, one rollout step, a 200-step rollout and its gradient, a database chunk --
-this measures in a *fresh process* with the persistent compilation cache off:
+For each program -- the physics-model forces at one point, their Jacobian (``jax.jacfwd`` and the
+library's column loop), the trim, the linearisation, one rollout step, a 200-step rollout and
+its gradient, a database chunk -- this measures in a *fresh process* with the persistent
+compilation cache off:
 
 - jaxpr equations (counted recursively through sub-jaxprs) and StableHLO lines,
 - trace, lower and XLA compile seconds (``jax.jit(f).trace(...).lower().compile()``),
@@ -17,8 +18,10 @@ Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.benc
 ``python -m benchmarks.bench_compile --programs rollout_200 rollout_200_grad`` for some programs
 only, printed, not saved).
 Each program is a separate child process (``--child NAME``) so its peak RSS and its cold compile
-are its own. There is no baseline to take a ratio against in the same run: the "before" column
-in docs/performance.md is the measurement of the previous code, named there with its commit.
+are its own. One pair does the same work two ways in the same run: ``jacfwd_forces``
+(``jax.jacfwd``) and ``jac_columns_forces`` (the library's ``jaxhsv._ad.jacfwd_columns``). For the
+rest there is no baseline in the same run: the "before" column in docs/performance.md is the
+measurement of the previous code, named there with its commit.
 """
 
 import json
@@ -28,8 +31,8 @@ import sys
 import time
 
 
-PROGRAMS = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize", "simulate_step", "rollout_200",
-            "rollout_200_grad", "database_chunk")
+PROGRAMS = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize", "simulate_step",
+            "rollout_200", "rollout_200_grad", "database_chunk")
 
 #: Issue 10 targets (seconds of XLA compile; None = no target for that program).
 COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "jac_columns_forces": 4.0,

@@ -9,8 +9,16 @@ import pytest
 def test_figures_4_5_6(tmp_path):
     from jaxhsv.atmosphere import us76
     from jaxhsv.models.fpm import PhysicsModel
-    from jaxhsv.plotting.aero import (ALT_FT, DELTA_E_DEG, ETA_DOT_FLEX, ETA_T7, MACH, PHI,
-                                      plot_figure4_5, plot_figure6)
+    from jaxhsv.plotting.aero import (
+        ALT_FT,
+        DELTA_E_DEG,
+        ETA_DOT_FLEX,
+        ETA_T7,
+        MACH,
+        PHI,
+        plot_figure4_5,
+        plot_figure6,
+    )
     from jaxhsv.units import DEG
     from jaxhsv.vehicle import literature_vehicle, with_options
 
