@@ -18,10 +18,12 @@ Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.benc
 ``python -m benchmarks.bench_compile --programs rollout_200 rollout_200_grad`` for some programs
 only, printed, not saved).
 Each program is a separate child process (``--child NAME``) so its peak RSS and its cold compile
-are its own. One pair does the same work two ways in the same run: ``jacfwd_forces``
-(``jax.jacfwd``) and ``jac_columns_forces`` (the library's ``jaxhsv._ad.jacfwd_columns``). For the
-rest there is no baseline in the same run: the "before" column in docs/performance.md is the
-measurement of the previous code, named there with its commit.
+are its own. The point programs (`POINT`) are compiled with the options the library gives them
+(``jaxhsv._xla.point_options``: LLVM O0 on CPU). Three pairs do the same work two ways in the same
+run: ``jacfwd_forces`` (``jax.jacfwd``) and ``jac_columns_forces`` (the library's
+``jaxhsv._ad.jacfwd_columns``); ``forces`` / ``forces_o2`` and ``linearize`` / ``linearize_o2``
+(the point options against XLA's defaults). For the rest the "before" column in
+docs/performance.md is the measurement of the previous code, named there with its commit.
 """
 
 import json
@@ -31,8 +33,13 @@ import sys
 import time
 
 
-PROGRAMS = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize", "simulate_step",
-            "rollout_200", "rollout_200_grad", "database_chunk")
+PROGRAMS = ("forces", "forces_o2", "jacfwd_forces", "jac_columns_forces", "trim", "linearize",
+            "linearize_o2", "simulate_step", "rollout_200", "rollout_200_grad", "database_chunk")
+
+#: The point programs (one flight condition) that the library compiles with
+#: ``jaxhsv._xla.point_options`` (LLVM O0 on CPU); ``*_o2`` are the same programs at XLA's default
+#: options, the same-run baseline of that choice.
+POINT = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize")
 
 #: Issue 10 targets (seconds of XLA compile; None = no target for that program).
 COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "jac_columns_forces": 4.0,
@@ -70,8 +77,8 @@ def _programs(name):
         f = model.forces(V, h, a, Q, e, ed, d, p)
         return f.L, f.D, f.T, f.M, f.N, f.regime
 
-    if name == "forces":
-        return jax.jit(forces), pt, 1
+    if name in ("forces", "forces_o2"):
+        return _jit(forces, name), pt, 1
     if name in ("jacfwd_forces", "jac_columns_forces"):
         # the same Jacobian two ways: jax.jacfwd (vmapped tangents) and the library's
         # jaxhsv._ad.jacfwd_columns (one column per lax.map iteration), which the trim and
@@ -87,7 +94,7 @@ def _programs(name):
                 f = model.forces(z[0], h, z[1], z[2], z[5:8], z[8:11], z[3], z[4])
                 return jnp.concatenate([jnp.stack([f.L, f.D, f.T, f.M]), f.N])
             return jac(g)(z)
-        return jax.jit(jf), pt, 1
+        return _jit(jf, name), pt, 1
     if name == "trim":
         lo, hi = TrimBounds().arrays()
         V = jnp.float64(7847.64)
@@ -95,11 +102,11 @@ def _programs(name):
         g = jnp.full((6,), jnp.nan)
         return _arrays_jit(lambda m, V, h, g: _trim_core.__wrapped__(
             m, V, h, g, lo, hi, _make_solver(None), 100, default_tol(jnp.float64)),
-            (model, V, h, g))
+            (model, V, h, g), name)
     tr = trim(model, mach=8.0, altitude=85000.0)
     x0, u0 = tr.x, tr.u
-    if name == "linearize":
-        return _arrays_jit(eom_jacobian, (model, x0, u0))
+    if name in ("linearize", "linearize_o2"):
+        return _arrays_jit(eom_jacobian, (model, x0, u0), name)
     if name in ("simulate_step", "rollout_200", "rollout_200_grad"):
         n_steps = 1 if name == "simulate_step" else 200
 
@@ -175,14 +182,24 @@ def _peak_rss_mb(resource):
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _arrays_jit(f, args):
-    """``jax.jit`` of ``f`` with every array leaf of ``args`` (the model included) a traced
-    argument and the rest static, as ``eqx.filter_jit`` compiles it in the library."""
-    import equinox as eqx
+def _jit(f, name):
+    """``jax.jit(f)`` with the compiler options the library gives this program: a point
+    program's (``jaxhsv._xla.point_options``) for the names in `POINT`, XLA's defaults else."""
     import jax
 
+    from jaxhsv._xla import point_options
+
+    opts = point_options() if name in POINT else None
+    return jax.jit(f, **({} if opts is None else {"compiler_options": opts}))
+
+
+def _arrays_jit(f, args, name=""):
+    """`_jit` of ``f`` with every array leaf of ``args`` (the model included) a traced
+    argument and the rest static, as ``eqx.filter_jit`` compiles it in the library."""
+    import equinox as eqx
+
     dyn, static = eqx.partition(args, eqx.is_array)
-    return jax.jit(lambda d: f(*eqx.combine(d, static))), (dyn,), 1
+    return _jit(lambda d: f(*eqx.combine(d, static)), name), (dyn,), 1
 
 
 #: Issue 10 targets for whole commands (wall seconds, cold = empty persistent cache).
@@ -291,6 +308,8 @@ def run(quick: bool = False, programs=None):
         row["meets_target"] = None if tgt is None else bool(row["compile_s"] <= tgt)
         row["load_avg_1min"] = os.getloadavg()[0]
         row["xla_flags"] = "jaxhsv default (jaxhsv._xla.FLAGS)"
+        row["compiler_options"] = ("point program: jaxhsv._xla.POINT_OPTIONS" if name in POINT
+                                   else "XLA default")
         rows.append(row)
         print(f"  {name:18s} eqns {row['jaxpr_eqns']:6d}  hlo {row['stablehlo_lines']:6d}  "
               f"trace {row['trace_s']:.2f}  lower {row['lower_s']:.2f}  "

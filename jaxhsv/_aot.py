@@ -116,14 +116,18 @@ def _write_atomic(path: str, data: bytes) -> None:
         raise
 
 
-def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
+def exported(fn, name: str | None = None, *, inline_under_trace: bool = False,
+             point: bool = False):
     """``eqx.filter_jit(fn)``, served from the on-disk store when it is enabled (module doc).
 
     ``inline_under_trace``: with traced arguments call ``fn`` itself (as ``jaxhsv._jit``'s
-    ``top_filter_jit`` does) instead of a nested jit.
+    ``top_filter_jit`` does) instead of a nested jit. ``point``: a point program, compiled with
+    `jaxhsv._xla.point_options` (both the plain jit and the stored program's executable).
     """
+    from ._jit import _at_top_level, point_jit
+
     name = name or fn.__name__
-    jitted = eqx.filter_jit(fn)
+    jitted = point_jit(lambda kw: eqx.filter_jit(fn, **kw)) if point else eqx.filter_jit(fn)
     memo: dict = {}
 
     @functools.wraps(fn)
@@ -132,8 +136,8 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
         traced = any(isinstance(x, jax.core.Tracer) for x in leaves_all)
         if traced and inline_under_trace:
             return fn(*args)
-        if _STORE is None or traced:
-            return jitted(*args)
+        if _STORE is None or traced or (point and not _at_top_level()):
+            return jitted(*args)  # (compiler options are for top-level programs only)
         is_arr = [eqx.is_array(x) for x in leaves_all]
         leaves = [x for x, a in zip(leaves_all, is_arr) if a]
         statics = [None if a else x for x, a in zip(leaves_all, is_arr)]
@@ -150,9 +154,15 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False):
             else:
                 # One jit around the call: ``exp.call`` on concrete arrays dispatches as a
                 # primitive whose cache missed again on the second call (two executable loads).
-                run = jax.jit(exp.call)
+                opts = None
+                if point:
+                    from ._xla import point_options
+
+                    opts = point_options()
+                run = jax.jit(exp.call, **({} if opts is None else {"compiler_options": opts}))
                 if jax.process_count() > 1 and jax.process_index() != 0:
-                    run = _rank_executable(name, key, run, jax.device_put(leaves, _device(leaves)))
+                    run = _rank_executable(name, key, run, jax.device_put(leaves, _device(leaves)),
+                                           opts)
                 call = memo[(_STORE, key)] = lambda *a, _r=run, _t=out_tree: (
                     jax.tree_util.tree_unflatten(_t, _r(*a))
                 )
@@ -178,7 +188,7 @@ def _cpu_fingerprint() -> str:
     return "\n".join(sorted(set(keep)))
 
 
-def _rank_executable(name, key, run, args):
+def _rank_executable(name, key, run, args, options=None):
     """``run``'s compiled executable for these (committed) ``args``, kept in the store for a rank
     other than 0 (module doc); on any failure to serialise or load, ``run`` itself."""
     import pickle
@@ -191,6 +201,7 @@ def _rank_executable(name, key, run, args):
         str(dev.id),
         str(jax.process_count()),
         os.environ.get("XLA_FLAGS", ""),
+        repr(options),
         _cpu_fingerprint(),
     ):
         h.update(part.encode())

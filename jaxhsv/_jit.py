@@ -6,6 +6,10 @@ Jacobian, a rollout, a vmapped database chunk) the helpers are then inlined inst
 nested ``pjit`` calls: same operations, same numbers, but no nested jaxprs for every
 transformation to walk (issue 10; measured: XLA compile time is the same either way, tracing a
 little shorter).
+
+``point=True`` marks a *point program* (one flight condition, run time far below its compile
+time): its top-level compile gets `jaxhsv._xla.point_options` (LLVM O0 on CPU, see there). The
+jitted function is made on the first concrete call, when the backend is known.
 """
 
 import functools
@@ -16,6 +20,54 @@ import jax
 
 def _any_tracer(tree) -> bool:
     return any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(tree))
+
+
+def _at_top_level() -> bool:
+    """True when no JAX trace is active (jax's private ``trace_state_clean``; if it moves,
+    assume a trace, which only costs the options)."""
+    try:
+        from jax._src.core import trace_state_clean
+
+        return bool(trace_state_clean())
+    except Exception:  # pragma: no cover - private API moved
+        return False
+
+
+class _Lazy:
+    """A jitted function made on its first use with the point programs' compiler options.
+
+    JAX accepts ``compiler_options`` on a top-level jit only; called while another function is
+    being traced (with arguments that happen to be concrete, e.g. the beam's modes while a
+    vehicle parameter is traced elsewhere) it is the plain jit, a nested call as before.
+    """
+
+    def __init__(self, make):
+        self._make = make
+        self._fn = None
+        self._plain = None
+
+    def get(self):
+        if self._fn is None:
+            from ._xla import point_options
+
+            opts = point_options()
+            self._fn = self._make({} if opts is None else {"compiler_options": opts})
+        return self._fn
+
+    def __call__(self, *args, **kwargs):
+        if _at_top_level():
+            return self.get()(*args, **kwargs)
+        if self._plain is None:
+            self._plain = self._make({})
+        return self._plain(*args, **kwargs)
+
+    def __getattr__(self, name):  # .lower, .trace, ... of the jitted function
+        return getattr(self.get(), name)
+
+
+def point_jit(make):
+    """``make(jit_kwargs)`` -> jitted function, with the point programs' options, made lazily."""
+    return _Lazy(make)
 
 
 def _wrap(fn, jitted):
@@ -29,13 +81,19 @@ def _wrap(fn, jitted):
     return wrapper
 
 
-def top_jit(fn=None, **jit_kwargs):
+def top_jit(fn=None, *, point: bool = False, **jit_kwargs):
     """``jax.jit`` that inlines under a trace (module docstring)."""
     if fn is None:
-        return functools.partial(top_jit, **jit_kwargs)
+        return functools.partial(top_jit, point=point, **jit_kwargs)
+    if point:
+        return _wrap(fn, point_jit(lambda kw: jax.jit(fn, **jit_kwargs, **kw)))
     return _wrap(fn, jax.jit(fn, **jit_kwargs))
 
 
-def top_filter_jit(fn):
+def top_filter_jit(fn=None, *, point: bool = False):
     """``equinox.filter_jit`` that inlines under a trace (module docstring)."""
+    if fn is None:
+        return functools.partial(top_filter_jit, point=point)
+    if point:
+        return _wrap(fn, point_jit(lambda kw: eqx.filter_jit(fn, **kw)))
     return _wrap(fn, eqx.filter_jit(fn))

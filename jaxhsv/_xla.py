@@ -1,4 +1,27 @@
-"""XLA compiler flags that jaxhsv applies for shorter CPU compiles (issue 10).
+"""XLA compiler flags and options that jaxhsv applies for shorter CPU compiles (issue 10).
+
+Two measures, one opt-out (``JAXHSV_XLA_FLAGS=0``):
+
+1. a process-wide flag (below, `FLAGS`), and
+2. per-program compiler options for the *point programs* (`point_options`).
+
+**Point programs** evaluate one flight condition -- the forces at a point, the EOM and its
+Jacobian (the kernel of ``trim`` and ``linearize``), the trim's steps, the beam's modes. Their
+run time is a fraction of a millisecond and their compile time seconds, so they are compiled
+with LLVM's optimisation level 0 (``xla_backend_optimization_level=0``): most of XLA:CPU's compile
+time is LLVM optimising and generating code for the fused kernels (57 % of the forces' compile in
+a ``perf`` profile), and O0 skips most of that. Measured on the 2-core machine, three alternating
+runs each of ``benchmarks.bench_compile --child``: the forces 2.5-3.8 s -> 1.5-1.8 s, the EOM
+Jacobian 5.3-7.2 s -> 3.2-4.1 s, run times within the noise (0.2-0.4 ms and 0.9-2 ms a call);
+``jaxhsv trim --model fpm`` with an empty cache 15.0 s -> 11.2 s, its outputs equal to 1e-14
+relative. Programs whose run time matters keep XLA's default level: the database chunks, the
+envelope, rollouts, and anything a user jits or vmaps around the model (the point programs are
+inlined there, so the user's program is compiled with the user's options). At O0 a vmapped
+chunk of 4096 forces compiled in 1.8 s instead of 3.3 s but ran 3x slower, which is why this is
+per program and not a process-wide flag. Only the CPU backend gets the option; other backends
+get none.
+
+The process-wide flag:
 
 ``--xla_cpu_use_fusion_emitters=false`` makes XLA:CPU generate its fused kernels with the
 classic elemental emitter instead of the newer MLIR fusion emitters. On the physics model's
@@ -25,6 +48,9 @@ import sys
 
 FLAGS = ("--xla_cpu_use_fusion_emitters=false",)
 TESTED_JAXLIB = ((0, 10),)  # (major, minor) of the jaxlib releases the flag was tested on
+
+#: XLA compile options of the point programs on CPU (module docstring).
+POINT_OPTIONS = {"xla_backend_optimization_level": 0}
 
 _applied = False
 
@@ -53,7 +79,7 @@ def _backend_initialised() -> bool:
 def apply() -> bool:
     """Append `FLAGS` to ``XLA_FLAGS`` if it is safe and wanted (module docstring)."""
     global _applied
-    if os.environ.get("JAXHSV_XLA_FLAGS", "1").strip().lower() in ("0", "off", "false", "no"):
+    if _opted_out():
         return False
     existing = os.environ.get("XLA_FLAGS", "")
     if "xla_cpu_use_fusion_emitters" in existing:
@@ -63,6 +89,26 @@ def apply() -> bool:
     os.environ["XLA_FLAGS"] = " ".join([existing.strip(), *FLAGS]).strip()
     _applied = True
     return True
+
+
+def _opted_out() -> bool:
+    return os.environ.get("JAXHSV_XLA_FLAGS", "1").strip().lower() in ("0", "off", "false", "no")
+
+
+def point_options():
+    """``compiler_options`` for a point program: `POINT_OPTIONS` on the CPU backend, else None.
+
+    Called when the program is first compiled (the backend is known by then; asking at import
+    would start it before ``jax.distributed.initialize`` could run). None when opted out with
+    ``JAXHSV_XLA_FLAGS=0``, on an untested jaxlib, or on any backend other than CPU.
+    """
+    if _opted_out() or _jaxlib_version() not in TESTED_JAXLIB:
+        return None
+    import jax
+
+    if jax.default_backend() != "cpu":
+        return None
+    return dict(POINT_OPTIONS)
 
 
 def compile_flags_applied() -> bool:

@@ -64,3 +64,55 @@ def test_applied_in_the_test_process():
     if jaxhsv._xla._jaxlib_version() in jaxhsv._xla.TESTED_JAXLIB and os.environ.get(
             "JAXHSV_XLA_FLAGS", "1") not in ("0", "off", "false"):
         assert "--xla_cpu_use_fusion_emitters=false" in os.environ.get("XLA_FLAGS", "")
+
+
+# --- per-program compiler options of the point programs ------------------------------------
+
+
+def test_point_options_on_cpu_and_opt_out(monkeypatch):
+    from jaxhsv import _xla
+
+    monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
+    monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
+    assert _xla.point_options() == {"xla_backend_optimization_level": 0}
+    monkeypatch.setattr(_xla, "_jaxlib_version", lambda: (99, 0))
+    assert _xla.point_options() is None
+    monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
+    monkeypatch.setenv("JAXHSV_XLA_FLAGS", "0")
+    assert _xla.point_options() is None
+
+
+def test_point_program_is_compiled_with_the_options(monkeypatch):
+    """The options reach XLA: an option XLA does not know makes the compile fail."""
+    import jax.numpy as jnp
+
+    from jaxhsv import _xla
+    from jaxhsv._jit import top_jit
+
+    monkeypatch.setattr(_xla, "point_options", lambda: {"xla_no_such_option_jaxhsv": 1})
+
+    @top_jit(point=True)
+    def f(x):
+        return x * 2.0
+
+    with pytest.raises(Exception, match="xla_no_such_option_jaxhsv"):
+        f(jnp.ones(3))
+
+
+def test_point_program_inside_a_trace_with_concrete_arguments():
+    """JAX refuses compiler options on a nested jit; a point program called while something
+    else is traced (its own arguments concrete) runs as a plain nested jit, same result."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    from jaxhsv._jit import top_filter_jit
+
+    @top_filter_jit(point=True)
+    def g(x):
+        return jnp.sin(x) + 1.0
+
+    c = jnp.arange(3.0)
+    top = g(c)
+    inner = jax.jit(lambda y: g(c) * y)(2.0)
+    np.testing.assert_allclose(np.asarray(inner), 2.0 * np.asarray(top), rtol=1e-15)

@@ -36,7 +36,7 @@ import numpy as np
 
 from .. import _aot
 from .._ad import jacfwd_columns
-from .._jit import top_filter_jit
+from .._jit import point_jit, top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
 from ..dynamics._eom import eom_and_forces, eom_jacobian
@@ -521,7 +521,7 @@ def _finish(model, V, h, z, ev, iters, max_steps_hit, lo, hi, tol) -> TrimResult
     )
 
 
-@top_filter_jit
+@top_filter_jit(point=True)
 def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     """Jitted trim for one point; NaN entries of ``guess`` (physical unknowns) mean default.
     Used under transformations (jit, vmap, grad) and by the envelope."""
@@ -530,13 +530,14 @@ def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     return _finish(model, V, h, z, ev, iters, hit, lo, hi, tol)
 
 
-_start_jit = eqx.filter_jit(_start)
-_update_jit = eqx.filter_jit(
+# The eager trim's small programs are point programs (jaxhsv._xla.point_options).
+_start_jit = point_jit(lambda kw: eqx.filter_jit(_start, **kw))
+_update_jit = point_jit(lambda kw: eqx.filter_jit(
     lambda model, V, s, kernel, p, lo, hi, max_steps, newton: _loop_update(
-        s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton))
-_finish_jit = eqx.filter_jit(_finish)
-_to_phys_jit = jax.jit(_to_phys)
-_trim_state_jit = eqx.filter_jit(trim_state)
+        s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton), **kw))
+_finish_jit = point_jit(lambda kw: eqx.filter_jit(_finish, **kw))
+_to_phys_jit = point_jit(lambda kw: jax.jit(_to_phys, **kw))
+_trim_state_jit = point_jit(lambda kw: eqx.filter_jit(trim_state, **kw))
 
 
 def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):

@@ -10,6 +10,7 @@ import jax.numpy as jnp
 
 from .. import _aot
 from .._ad import jacfwd_columns
+from .._jit import point_jit
 from ..models.base import AbstractModel, Forces
 
 
@@ -132,7 +133,7 @@ def eom(model: AbstractModel, x, u) -> jax.Array:
     return eom_and_forces(model, x, u)[0]
 
 
-eom_jit = eqx.filter_jit(eom)
+eom_jit = point_jit(lambda kw: eqx.filter_jit(eom, **kw))
 
 
 def eom_jacobian(model: AbstractModel, x, u):
@@ -169,4 +170,4 @@ def eom_jacobian(model: AbstractModel, x, u):
 #: process: the eager trim's iterations and ``linearize`` (issue 10, "one compiled kernel").
 #: With the on-disk program store on (``jaxhsv._aot``; the CLI turns it on) a later process
 #: loads the serialised program instead of tracing the model again.
-eom_jacobian_jit = _aot.exported(eom_jacobian, "eom_jacobian")
+eom_jacobian_jit = _aot.exported(eom_jacobian, "eom_jacobian", point=True)

@@ -313,7 +313,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
                   regime=regime, extras=extras)
 
 
-_core_jit = top_filter_jit(_forces_core)
+_core_jit = top_filter_jit(_forces_core, point=True)
 
 
 def _build_impl(vehicle):
@@ -326,7 +326,7 @@ def _build_impl(vehicle):
 
 # Inlined under a trace (gradients w.r.t. the vehicle); with concrete input served from the
 # CLI's program store when it is on (jaxhsv._aot), else one compiled program.
-_build = _aot.exported(_build_impl, "fpm_build", inline_under_trace=True)
+_build = _aot.exported(_build_impl, "fpm_build", inline_under_trace=True, point=True)
 
 
 def _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
@@ -410,7 +410,7 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
                         *_canonical_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi))
 
 
-@top_filter_jit
+@top_filter_jit(point=True)
 def _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     md, sf = _build(vehicle)
     return _forces_core(PhysicsModel(vehicle, _parts=(md, sf)), V, h, alpha, Q, eta, eta_dot,

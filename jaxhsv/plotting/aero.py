@@ -42,7 +42,7 @@ def _batched():
     this module stays free of JAX."""
     from .. import _aot
 
-    return _aot.exported(_forces_batch, "forces_at")
+    return _aot.exported(_forces_batch, "forces_at", point=True)
 
 
 def forces_at(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi):

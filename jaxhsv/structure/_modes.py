@@ -107,7 +107,7 @@ class Modes(eqx.Module):
         return eta @ self.Phi1.astype(eta.dtype), eta @ self.Phi2.astype(eta.dtype)
 
 
-@top_filter_jit
+@top_filter_jit(point=True)
 def _eval_modes(md, xi, deriv):
     u = xi / md.length
     tol = 1e-6  # relative slack at the ends for rounding in callers' xi (ours)
@@ -143,7 +143,7 @@ def beam_matrices(beam: Beam):
     return mass, stiff
 
 
-@top_filter_jit
+@top_filter_jit(point=True)
 def _solve(beam: Beam, n_modes: int):
     mass, stiff = beam_matrices(beam)
     r = N_RIGID
