@@ -18,6 +18,18 @@ if _cache.lower() == "off":
 else:
     os.environ.setdefault("JAXHSV_CACHE_DIR", _cache)  # read by the CLI (jaxhsv.cli)
 
+# LLVM O0 for every program the suite compiles (issue 10): most of XLA:CPU's compile time is
+# LLVM optimising the fused kernels, and the suite is compile-bound. The library already compiles
+# its point programs this way (jaxhsv._xla.point_options); this extends it to the tests' own
+# jits, the vmapped and batched programs and the CLI subprocesses (they inherit XLA_FLAGS). The
+# numbers agree with the default level to rounding (jaxhsv trim: 6e-15 relative);
+# tests/test_fpm_golden.py::test_golden_at_default_optimisation_level checks the goldens in a
+# subprocess at XLA's default level. JAXHSV_TEST_OPT_LEVEL=default runs the whole suite at it.
+if os.environ.get("JAXHSV_TEST_OPT_LEVEL", "0") != "default" and (
+        "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", "")):
+    os.environ["XLA_FLAGS"] = " ".join(
+        [os.environ.get("XLA_FLAGS", "").strip(), "--xla_backend_optimization_level=0"]).strip()
+
 import jaxhsv  # noqa: E402,F401,I001  (applies its XLA compile flag before any backend starts)
 import jax  # noqa: E402
 import pytest  # noqa: E402

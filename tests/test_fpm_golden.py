@@ -19,7 +19,10 @@ These are regression goldens (labelled as such); the physics is checked independ
 test_fpm.py, test_propulsion.py and the gas tests.
 """
 
+import json
 import os
+import subprocess
+import sys
 
 import jax
 import jax.numpy as jnp
@@ -130,3 +133,38 @@ def test_database_matches_golden(model):
             np.testing.assert_array_equal(v, REFINED["db_regime"])
         else:
             assert rel_err(v, REFINED[f"db_{k}"]) <= RTOL, k
+
+
+_DEFAULT_LEVEL_SCRIPT = r"""
+import json, os, sys
+import jax
+jax.config.update("jax_enable_x64", True)
+import jax.numpy as jnp, numpy as np
+sys.path.insert(0, {tests!r})
+from test_fpm_golden import INPUTS, REFINED, _outputs, rel_err
+from jaxhsv.models.fpm import PhysicsModel
+from jaxhsv.vehicle import calibrated_vehicle
+model = PhysicsModel(calibrated_vehicle())
+f = jax.jit(jax.vmap(model.forces))(*(jnp.asarray(REFINED[f"in_{{k}}"]) for k in INPUTS))
+errs = {{k: rel_err(v, REFINED[k]) for k, v in _outputs(f).items()}}
+same_regime = bool(np.array_equal(np.asarray(f.regime), REFINED["f_regime"]))
+print(json.dumps({{"flags": os.environ.get("XLA_FLAGS", ""), "worst": max(errs.values()),
+                  "same_regime": same_regime}}))
+"""
+
+
+def test_golden_at_default_optimisation_level():
+    """The suite compiles at LLVM O0 (tests/conftest.py); here the vmapped forces at the golden
+    points are compiled at XLA's default level in a subprocess and match the goldens too."""
+    env = dict(os.environ, JAX_ENABLE_X64="1", JAXHSV_CACHE_DIR="off")
+    env["XLA_FLAGS"] = " ".join(f for f in env.get("XLA_FLAGS", "").split()
+                                if "xla_backend_optimization_level" not in f)
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    script = _DEFAULT_LEVEL_SCRIPT.format(tests=os.path.dirname(__file__))
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    res = json.loads(p.stdout.strip().splitlines()[-1])
+    assert "xla_backend_optimization_level" not in res["flags"]
+    assert res["same_regime"]
+    assert res["worst"] <= RTOL, res
