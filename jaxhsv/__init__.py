@@ -35,6 +35,7 @@ from . import (
 )
 from ._results import Regime as Regime, describe as describe, is_valid as is_valid
 from ._xla import compile_flags_applied as compile_flags_applied  # noqa: E402
+from ._xla import fast_compile_options as fast_compile_options  # noqa: E402
 from .analysis import (
     StateSpace as StateSpace,
     TrimBounds as TrimBounds,

@@ -111,6 +111,20 @@ def point_options():
     return dict(POINT_OPTIONS)
 
 
+def fast_compile_options() -> dict:
+    """The point programs' compiler options, for your own ``jax.jit``: ``{}`` where jaxhsv uses
+    none (not CPU, untested jaxlib, ``JAXHSV_XLA_FLAGS=0``).
+
+    ``jax.jit(f, compiler_options=jaxhsv.fast_compile_options())`` compiles ``f`` with LLVM O0 on
+    CPU: worth it for a program that is compiled once and run a few times. Measured on the
+    2-core machine (docs/performance.md): the gradient of a 200-step FPM rollout compiles in
+    12.0 s instead of 16.9 s and runs in 381 ms instead of 215 ms; a vmapped chunk of 4,096 force
+    evaluations runs 3x slower, so keep the default for bulk work.
+    """
+    opts = point_options()
+    return {} if opts is None else opts
+
+
 def compile_flags_applied() -> bool:
     """True if jaxhsv appended its XLA compile flags in this process."""
     return _applied

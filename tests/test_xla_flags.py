@@ -116,3 +116,20 @@ def test_point_program_inside_a_trace_with_concrete_arguments():
     top = g(c)
     inner = jax.jit(lambda y: g(c) * y)(2.0)
     np.testing.assert_allclose(np.asarray(inner), 2.0 * np.asarray(top), rtol=1e-15)
+
+
+def test_fast_compile_options_for_a_users_jit(monkeypatch):
+    """The public helper gives the point options (or {}) and a user's jit accepts them."""
+    import jax
+    import jax.numpy as jnp
+
+    import jaxhsv
+    from jaxhsv import _xla
+
+    monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
+    monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
+    assert jaxhsv.fast_compile_options() == _xla.POINT_OPTIONS
+    f = jax.jit(lambda x: jnp.cos(x) * 3.0, compiler_options=jaxhsv.fast_compile_options())
+    assert float(f(0.0)) == 3.0
+    monkeypatch.setenv("JAXHSV_XLA_FLAGS", "off")
+    assert jaxhsv.fast_compile_options() == {}
