@@ -198,11 +198,13 @@ def test_chunked_envelope_resume_refuses_another_job(tmp_path):
         )
 
 
-def _kill_worker_mid_run(cmd, pdir, n_chunks, min_chunks):
+def _kill_worker_mid_run(cmd, pdir, n_chunks, min_chunks, tmp):
     """Start ``cmd``; once ``min_chunks`` chunk files exist (fewer than all), SIGKILL process 1
     (its pid from its marker file). Returns (completed process, seconds from kill to exit,
-    chunks on disk at the kill)."""
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    chunks on disk at the kill). The launcher keeps the workers' logs of a failed run in a
+    temporary folder (its message names it): ``TMPDIR=tmp`` keeps them out of the system's."""
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=dict(os.environ, TMPDIR=str(tmp)))
     marker = dist.marker_path(pdir, 1)
     t_end = time.monotonic() + 300
     while time.monotonic() < t_end and p.poll() is None:
@@ -224,15 +226,23 @@ def _kill_worker_mid_run(cmd, pdir, n_chunks, min_chunks):
     )
 
 
+def _assert_logs_kept(line, tmp):
+    """The message names the kept log folder, which holds every worker's log."""
+    logdir = line.split("logs in ", 1)[1].split(";", 1)[0].strip()
+    assert os.path.dirname(logdir) == str(tmp), line
+    assert {"process_0.log", "process_1.log"} <= set(os.listdir(logdir))
+
+
 def test_database_sigkill_worker_fails_fast_then_resume_gives_same_arrays(tmp_path):
     ref, out = tmp_path / "ref.npz", tmp_path / "db.npz"
     args = [*DB, "--samples", "60000", "--chunk-size", "256"]  # 235 chunks: time to kill one
     assert _jaxhsv([*args, "--out", str(ref)]).returncode == 0
     cmd = [sys.executable, "-m", "jaxhsv", *args, "--out", str(out), "--local-processes", "2"]
-    r, dt, at_kill = _kill_worker_mid_run(cmd, str(out) + ".partial", 235, 6)
+    r, dt, at_kill = _kill_worker_mid_run(cmd, str(out) + ".partial", 235, 6, tmp_path)
     assert r.returncode == 1
     line = _one_error_line(r.stderr, "database")
     assert "process 1 of 2 was killed by SIGKILL" in line and "--resume" in line
+    _assert_logs_kept(line, tmp_path)
     assert dt < BOUND_S
     print(f"kill -> launcher exit: {dt:.2f} s; {line}")  # for the notes (pytest -s)
     assert not out.exists()
@@ -314,10 +324,11 @@ def test_envelope_sigkill_worker_then_resume_gives_same_arrays(tmp_path):
     args = [*ENV, "--grid", "4", "40", "--chunk-altitudes", "1"]  # 40 chunks
     assert _jaxhsv([*args, "--out", str(ref)]).returncode == 0
     cmd = [sys.executable, "-m", "jaxhsv", *args, "--out", str(out), "--local-processes", "2"]
-    r, dt, at_kill = _kill_worker_mid_run(cmd, str(out) + ".partial", 40, 4)
+    r, dt, at_kill = _kill_worker_mid_run(cmd, str(out) + ".partial", 40, 4, tmp_path)
     assert r.returncode == 1
     line = _one_error_line(r.stderr, "envelope")
     assert "process 1 of 2 was killed by SIGKILL" in line
+    _assert_logs_kept(line, tmp_path)
     assert dt < BOUND_S and not out.exists()
     r = _jaxhsv([*args, "--out", str(out), "--local-processes", "2", "--resume"])
     assert r.returncode == 0, r.stderr
