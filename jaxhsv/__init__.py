@@ -34,8 +34,10 @@ from . import (
     vehicle as vehicle,
 )
 from ._results import Regime as Regime, describe as describe, is_valid as is_valid
-from ._xla import compile_flags_applied as compile_flags_applied  # noqa: E402
-from ._xla import fast_compile_options as fast_compile_options  # noqa: E402
+from ._xla import (  # noqa: E402
+    compile_flags_applied as compile_flags_applied,
+    fast_compile_options as fast_compile_options,
+)
 from .analysis import (
     StateSpace as StateSpace,
     TrimBounds as TrimBounds,

@@ -536,6 +536,7 @@ _update_jit = point_jit(lambda kw: eqx.filter_jit(
     lambda model, V, s, kernel, p, lo, hi, max_steps, newton: _loop_update(
         s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton), **kw))
 _finish_jit = point_jit(lambda kw: eqx.filter_jit(_finish, **kw))
+_init_jit = point_jit(lambda kw: eqx.filter_jit(_loop_init, **kw))
 _to_phys_jit = point_jit(lambda kw: jax.jit(_to_phys, **kw))
 _trim_state_jit = point_jit(lambda kw: eqx.filter_jit(trim_state, **kw))
 
@@ -549,7 +550,7 @@ def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):
 
     newton = solver == "newton"
     V, h, lo, hi, z0 = _start_jit(model, V, h, guess, lo, hi)
-    s = _loop_init(model, z0)
+    s = _init_jit(model, z0)
     while not bool(s.done):
         p = _to_phys_jit(s.z_try, lo, hi)
         x, u = _trim_state_jit(model.n_modes, V, h, p)

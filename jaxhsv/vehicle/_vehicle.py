@@ -264,7 +264,7 @@ def validate(vehicle: Vehicle) -> Vehicle:
             f"vehicle outline does not close: L_f + L_n + L_a = {tot:.6g} ft but L = {v['L']:.6g}"
             " ft (they must be equal)"
         )
-    g = geometry(vehicle)
+    g = _geometry_jit(vehicle)  # one compiled program, not ~17 eager ones (issue 10)
     t2 = float(g.tau_2)
     if not 0 < t2 < 60 * units.DEG:
         raise ValueError(
@@ -342,6 +342,12 @@ class DerivedGeometry(eqx.Module):
 
 
 SURFACES = ("upper", "forebody", "nacelle", "aftbody")
+
+
+def _make_geometry_jit():
+    from .._jit import point_jit
+
+    return point_jit(lambda kw: eqx.filter_jit(geometry, **kw))
 
 
 def to_body(vehicle, pts):
@@ -554,3 +560,8 @@ def with_options(vehicle: Vehicle, **changes) -> Vehicle:
     """
     opts = dataclasses.replace(vehicle.options, **changes)
     return dataclasses.replace(vehicle, options=opts)
+
+
+# `geometry` as one compiled point program for `validate` (concrete vehicles): evaluated op by
+# op it dispatched about 17 small programs, each a persistent-cache read in a warm CLI call.
+_geometry_jit = _make_geometry_jit()
