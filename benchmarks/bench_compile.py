@@ -34,7 +34,8 @@ import time
 
 
 PROGRAMS = ("forces", "forces_o2", "jacfwd_forces", "jac_columns_forces", "trim", "linearize",
-            "linearize_o2", "simulate_step", "rollout_200", "rollout_200_grad", "database_chunk")
+            "linearize_o2", "simulate_step", "rollout_200", "rollout_200_grad",
+            "rollout_200_grad_fast", "database_chunk")
 
 #: The point programs (one flight condition) that the library compiles with
 #: ``jaxhsv._xla.point_options`` (LLVM O0 on CPU); ``*_o2`` are the same programs at XLA's default
@@ -107,16 +108,21 @@ def _programs(name):
     x0, u0 = tr.x, tr.u
     if name in ("linearize", "linearize_o2"):
         return _arrays_jit(eom_jacobian, (model, x0, u0), name)
-    if name in ("simulate_step", "rollout_200", "rollout_200_grad"):
+    if name in ("simulate_step", "rollout_200", "rollout_200_grad", "rollout_200_grad_fast"):
         n_steps = 1 if name == "simulate_step" else 200
 
         def roll(de):
             r = simulate(model, x0, 0.01 * n_steps, dt=0.01,
                          inputs=u0 + jnp.stack([de, jnp.zeros_like(de)]))
             return r.xs
-        if name == "rollout_200_grad":
+        if name in ("rollout_200_grad", "rollout_200_grad_fast"):
+            # _fast: as a user would jit it with jaxhsv.fast_compile_options() (README)
+            import jaxhsv
+
             loss = lambda de: jnp.sum(roll(de)[-1, :5] ** 2)
-            return jax.jit(jax.grad(loss)), (jnp.float64(0.001),), 1
+            kw = ({"compiler_options": jaxhsv.fast_compile_options()}
+                  if name.endswith("_fast") else {})
+            return jax.jit(jax.grad(loss), **kw), (jnp.float64(0.001),), 1
         return jax.jit(roll), (jnp.float64(0.001),), 1
     if name == "database_chunk":
         from jaxhsv.data import design as dsg
