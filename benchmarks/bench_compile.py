@@ -193,10 +193,9 @@ def _jit(f, name):
     program's (``jaxhsv._xla.point_options``) for the names in `POINT`, XLA's defaults else."""
     import jax
 
-    from jaxhsv._xla import point_options
+    from jaxhsv._xla import point_jit_kwargs
 
-    opts = point_options() if name in POINT else None
-    return jax.jit(f, **({} if opts is None else {"compiler_options": opts}))
+    return jax.jit(f, **(point_jit_kwargs() if name in POINT else {}))
 
 
 def _arrays_jit(f, args, name=""):

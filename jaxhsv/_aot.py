@@ -154,15 +154,13 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False,
             else:
                 # One jit around the call: ``exp.call`` on concrete arrays dispatches as a
                 # primitive whose cache missed again on the second call (two executable loads).
-                opts = None
-                if point:
-                    from ._xla import point_options
+                from ._xla import point_jit_kwargs
 
-                    opts = point_options()
-                run = jax.jit(exp.call, **({} if opts is None else {"compiler_options": opts}))
+                kw = point_jit_kwargs() if point else {}
+                run = jax.jit(exp.call, **kw)
                 if jax.process_count() > 1 and jax.process_index() != 0:
                     run = _rank_executable(name, key, run, jax.device_put(leaves, _device(leaves)),
-                                           opts)
+                                           kw)
                 call = memo[(_STORE, key)] = lambda *a, _r=run, _t=out_tree: (
                     jax.tree_util.tree_unflatten(_t, _r(*a))
                 )

@@ -48,10 +48,9 @@ class _Lazy:
 
     def get(self):
         if self._fn is None:
-            from ._xla import point_options
+            from ._xla import point_jit_kwargs
 
-            opts = point_options()
-            self._fn = self._make({} if opts is None else {"compiler_options": opts})
+            self._fn = self._make(point_jit_kwargs())
         return self._fn
 
     def __call__(self, *args, **kwargs):

@@ -111,6 +111,12 @@ def point_options():
     return dict(POINT_OPTIONS)
 
 
+def point_jit_kwargs() -> dict:
+    """``{"compiler_options": point_options()}`` for ``jax.jit`` / ``eqx.filter_jit``, or ``{}``."""
+    opts = point_options()
+    return {} if opts is None else {"compiler_options": opts}
+
+
 def fast_compile_options() -> dict:
     """The point programs' compiler options, for your own ``jax.jit``: ``{}`` where jaxhsv uses
     none (not CPU, untested jaxlib, ``JAXHSV_XLA_FLAGS=0``).

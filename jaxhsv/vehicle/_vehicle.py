@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
+from .._jit import point_jit
 from .._validate import _fmt, is_concrete
 
 
@@ -344,12 +345,6 @@ class DerivedGeometry(eqx.Module):
 SURFACES = ("upper", "forebody", "nacelle", "aftbody")
 
 
-def _make_geometry_jit():
-    from .._jit import point_jit
-
-    return point_jit(lambda kw: eqx.filter_jit(geometry, **kw))
-
-
 def to_body(vehicle, pts):
     """Geometry-frame points (..., 2) [ft] -> body axes relative to the CG (x fwd, z down)."""
     pts = jnp.asarray(pts)
@@ -564,4 +559,4 @@ def with_options(vehicle: Vehicle, **changes) -> Vehicle:
 
 # `geometry` as one compiled point program for `validate` (concrete vehicles): evaluated op by
 # op it dispatched about 17 small programs, each a persistent-cache read in a warm CLI call.
-_geometry_jit = _make_geometry_jit()
+_geometry_jit = point_jit(lambda kw: eqx.filter_jit(geometry, **kw))
