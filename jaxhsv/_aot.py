@@ -116,8 +116,7 @@ def _write_atomic(path: str, data: bytes) -> None:
         raise
 
 
-def exported(fn, name: str | None = None, *, inline_under_trace: bool = False,
-             point: bool = False):
+def exported(fn, name: str | None = None, *, inline_under_trace: bool = False, point: bool = False):
     """``eqx.filter_jit(fn)``, served from the on-disk store when it is enabled (module doc).
 
     ``inline_under_trace``: with traced arguments call ``fn`` itself (as ``jaxhsv._jit``'s
@@ -159,8 +158,9 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False,
                 kw = point_jit_kwargs() if point else {}
                 run = jax.jit(exp.call, **kw)
                 if jax.process_count() > 1 and jax.process_index() != 0:
-                    run = _rank_executable(name, key, run, jax.device_put(leaves, _device(leaves)),
-                                           kw)
+                    run = _rank_executable(
+                        name, key, run, jax.device_put(leaves, _device(leaves)), kw
+                    )
                 call = memo[(_STORE, key)] = lambda *a, _r=run, _t=out_tree: (
                     jax.tree_util.tree_unflatten(_t, _r(*a))
                 )

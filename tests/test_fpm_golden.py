@@ -157,12 +157,14 @@ def test_golden_at_default_optimisation_level():
     """The suite compiles at LLVM O0 (tests/conftest.py); here the vmapped forces at the golden
     points are compiled at XLA's default level in a subprocess and match the goldens too."""
     env = dict(os.environ, JAX_ENABLE_X64="1", JAXHSV_CACHE_DIR="off")
-    env["XLA_FLAGS"] = " ".join(f for f in env.get("XLA_FLAGS", "").split()
-                                if "xla_backend_optimization_level" not in f)
+    env["XLA_FLAGS"] = " ".join(
+        f for f in env.get("XLA_FLAGS", "").split() if "xla_backend_optimization_level" not in f
+    )
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
     script = _DEFAULT_LEVEL_SCRIPT.format(tests=os.path.dirname(__file__))
-    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env,
-                       timeout=600)
+    p = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600
+    )
     assert p.returncode == 0, p.stderr[-2000:]
     res = json.loads(p.stdout.strip().splitlines()[-1])
     assert "xla_backend_optimization_level" not in res["flags"]
