@@ -133,3 +133,16 @@ def test_fast_compile_options_for_a_users_jit(monkeypatch):
     assert float(f(0.0)) == 3.0
     monkeypatch.setenv("JAXHSV_XLA_FLAGS", "off")
     assert jaxhsv.fast_compile_options() == {}
+
+
+def test_top_level_detection():
+    """`_at_top_level` relies on jax's private trace_state_clean; if a jax upgrade moves it, the
+    point programs silently lose their options, so this fails then."""
+    import jax
+
+    from jaxhsv._jit import _at_top_level
+
+    assert _at_top_level()
+    seen = []
+    jax.jit(lambda x: seen.append(_at_top_level()) or x)(1.0)
+    assert seen == [False]
