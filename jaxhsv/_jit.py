@@ -60,9 +60,6 @@ class _Lazy:
             self._plain = self._make({})
         return self._plain(*args, **kwargs)
 
-    def __getattr__(self, name):  # .lower, .trace, ... of the jitted function
-        return getattr(self.get(), name)
-
 
 def point_jit(make):
     """``make(jit_kwargs)`` -> jitted function, with the point programs' options, made lazily."""

@@ -127,8 +127,7 @@ def fast_compile_options() -> dict:
     12.0 s instead of 16.9 s and runs in 381 ms instead of 215 ms; a vmapped chunk of 4,096 force
     evaluations runs 3x slower, so keep the default for bulk work.
     """
-    opts = point_options()
-    return {} if opts is None else opts
+    return point_options() or {}
 
 
 def compile_flags_applied() -> bool:
