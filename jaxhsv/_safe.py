@@ -49,3 +49,14 @@ def safe_arcsin(x):
 def nan_where(bad, x):
     """Replace ``x`` by NaN where ``bad`` (used to mark invalid points inside jit)."""
     return jnp.where(bad, jnp.nan, x)
+
+
+def pos_pow(x, c):
+    """x**c for x > 0 and a constant c, as exp(c log x).
+
+    XLA:CPU's float64 ``power`` costs about 11.5 ns an element on the 2-core machine, its ``exp``
+    and ``log`` together about 5.5 ns (measured, vmapped over 2e6 points); the relative error
+    of the composite is ~|c ln x| eps, at the level of the power's own rounding for the
+    exponents used here (issue 10).
+    """
+    return jnp.exp(c * jnp.log(x))

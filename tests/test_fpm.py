@@ -148,6 +148,35 @@ def test_aftbody_closed_form_vs_quadrature():
     assert float(g) == pytest.approx(fd, rel=1e-6)
 
 
+@pytest.mark.parametrize("ei_scale", [1.0, 0.25, 4.0])
+def test_aftbody_mode_table_equals_the_beams_modes(veh, ei_scale):
+    """The per-point aftbody mode table (a power series in u evaluated by Horner's rule,
+    converted from a Chebyshev fit) against the beam's own modes, for the literature beam and
+    for a 4x softer and a 4x stiffer one, and against its own Chebyshev series."""
+    from jaxhsv.models._surfaces import chebyshev_sum
+    from jaxhsv.structure import modes as beam_modes
+
+    v = veh if ei_scale == 1.0 else eqx.tree_at(lambda m: m.beam.ei, veh, veh.beam.ei * ei_scale)
+    m = PhysicsModel(v)
+    tab = m.surfaces.aft.table
+    md = beam_modes(v.beam, 3)
+    xi = jnp.linspace(float(tab.a), float(tab.b), 501)
+    phi, dphi = tab(xi)
+    for got, ref in ((phi, md.phi(xi)), (dphi, md.dphi(xi))):
+        ref = np.asarray(ref)
+        err = np.max(np.abs(np.asarray(got) - ref), axis=0) / np.max(np.abs(ref), axis=0)
+        assert np.all(err < 1e-12), err
+    u = 2.0 * (xi - tab.a) / (tab.b - tab.a) - 1.0
+    np.testing.assert_allclose(np.asarray(jnp.concatenate([phi, dphi], -1)),
+                               np.asarray(chebyshev_sum(u, tab.cheb)), rtol=0,
+                               atol=1e-14 * float(jnp.max(jnp.abs(tab.cheb))))
+    w, s = tab.contracted(xi, jnp.asarray([0.3, -1.1, 2.0]))
+    np.testing.assert_allclose(np.asarray(w), np.asarray(phi @ jnp.asarray([0.3, -1.1, 2.0])),
+                               rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(phi))) * 3.4)
+    np.testing.assert_allclose(np.asarray(s), np.asarray(dphi @ jnp.asarray([0.3, -1.1, 2.0])),
+                               rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(dphi))) * 3.4)
+
+
 def _dense_virtual_work(veh, modes, f, n=20001):
     """Independent N_i: composite trapezoid on a dense uniform grid of every surface's load."""
     g = geometry(veh)

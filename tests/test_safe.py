@@ -33,3 +33,52 @@ def test_regime_describe_and_validity():
     assert _results.describe(0) == ["ok"]
     arr = jnp.array([0, code])
     assert list(np.asarray(_results.is_valid(arr))) == [True, False]
+
+
+def test_pos_pow_matches_power_and_its_gradient():
+    from jaxhsv._safe import pos_pow
+
+    x = jnp.asarray(np.geomspace(1.0, 1e4, 257))
+    for c in (-2.584, 0.4 / 1.4, 3.5):
+        # error bound of exp(c log x): ~|c ln x| eps from the rounding of log x, plus a few eps
+        tol = (abs(c) * np.log(1e4) + 4.0) * np.finfo(float).eps
+        np.testing.assert_allclose(np.asarray(pos_pow(x, c)), np.asarray(x) ** c, rtol=tol)
+        g = jax.vmap(jax.grad(lambda v, c=c: pos_pow(v, c)))(x)
+        np.testing.assert_allclose(np.asarray(g), c * np.asarray(x) ** (c - 1.0), rtol=1e-14)
+
+
+def test_materialise_is_the_identity_with_identity_derivative():
+    from jaxhsv._fusion import materialise
+
+    # (subnormals left out: XLA:CPU may flush them to zero in this kernel as in any other)
+    x = jnp.asarray([1.5, -0.0, np.inf, -np.inf, np.nan, 3e-308, -1.7e308])
+    y = jax.jit(materialise)(x)
+    np.testing.assert_array_equal(np.asarray(y), np.asarray(x))
+    assert np.signbit(np.asarray(y)[1])
+    tree = {"i": jnp.asarray([-7, 2**31 - 1], jnp.int32), "b": jnp.asarray([True, False]),
+            "f": 2.0}
+    out = materialise(tree)
+    np.testing.assert_array_equal(np.asarray(out["i"]), np.asarray(tree["i"]))
+    np.testing.assert_array_equal(np.asarray(out["b"]), np.asarray(tree["b"]))
+    assert out["f"] == 2.0
+    g = jax.grad(lambda v: jnp.sum(jnp.sin(materialise(v * v))))(jnp.asarray([0.3, 1.2]))
+    np.testing.assert_allclose(np.asarray(g), 2 * np.array([0.3, 1.2]) * np.cos([0.09, 1.44]),
+                               rtol=1e-15)
+    j = jax.jacfwd(lambda v: materialise(3.0 * v))(jnp.asarray([1.0, 2.0]))
+    np.testing.assert_array_equal(np.asarray(j), 3.0 * np.eye(2))
+
+
+def test_materialise_is_a_kernel_boundary_in_optimised_hlo():
+    """The reason materialise exists: XLA must compute a cheap chain once and store it instead of
+    fusing (recomputing) it into each consumer. A canary for XLA upgrades that fold it away."""
+    from jaxhsv._fusion import materialise
+
+    def prog(mat):
+        def f(x):
+            y = mat(x * 2.0 + 1.0)
+            return y[:, None] * jnp.arange(3.0) + y[:, None] ** 2
+        hlo = jax.jit(f).lower(jnp.ones(8)).compile().as_text()
+        return hlo[hlo.index("ENTRY"):].count(" fusion(")
+
+    assert prog(lambda v: v) == 1  # without: one kernel, the chain fused into the consumer
+    assert prog(materialise) == 2  # with: the chain is its own kernel

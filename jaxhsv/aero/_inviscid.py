@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import units
-from .._safe import double_where
+from .._safe import double_where, pos_pow
 
 
 class SurfaceState(eqx.Module):
@@ -128,7 +128,7 @@ def plume_state(p, p_e, T_e, M_e, gamma=units.GAMMA) -> SurfaceState:
     friction terms on the aftbody.
     """
     T0 = T_e * (1.0 + 0.5 * (gamma - 1.0) * M_e * M_e)
-    T = T_e * (p / p_e) ** ((gamma - 1.0) / gamma)
+    T = T_e * pos_pow(p / p_e, (gamma - 1.0) / gamma)
     rho = p / (units.R_AIR * T)
     a = jnp.sqrt(gamma * units.R_AIR * T)
     M2 = jnp.maximum(2.0 / (gamma - 1.0) * (T0 / T - 1.0), 0.0)

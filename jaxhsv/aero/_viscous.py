@@ -10,7 +10,7 @@ import math
 import jax.numpy as jnp
 
 from .. import units
-from .._safe import double_where
+from .._safe import double_where, pos_pow
 
 
 def eckert_temperature(T_e, M_e, T_w):
@@ -61,7 +61,7 @@ def skin_friction(p_e, T_e, M_e, V_e, s, T_w, friction="turbulent"):
     Re = rho_star * V_e * s / mu_star
     Re = jnp.maximum(Re, RE_MIN)
     if friction == "turbulent":
-        Cf = 0.370 * jnp.log10(Re) ** (-2.584)
+        Cf = 0.370 * pos_pow(jnp.log10(Re), -2.584)
     elif friction == "laminar":
         Cf = 0.664 / jnp.sqrt(double_where(Re > 0, Re, 1.0))
     else:
@@ -93,7 +93,7 @@ def panel_skin_friction(p_e, T_e, M_e, V_e, log10_s, T_w, friction="turbulent"):
     log10_unit_re = jnp.log10(rho_star * V_e / mu_star)  # [log10 (1/ft)]
     log10_re = jnp.maximum(log10_unit_re[..., None] + log10_s, math.log10(RE_MIN))
     if friction == "turbulent":
-        Cf = 0.370 * log10_re ** (-2.584)
+        Cf = 0.370 * pos_pow(log10_re, -2.584)
     elif friction == "laminar":
         Cf = 0.664 * jnp.exp(-0.5 * math.log(10.0) * log10_re)  # 0.664 / sqrt(Re*)
     else:

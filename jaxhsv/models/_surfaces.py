@@ -38,9 +38,10 @@ from ..vehicle import geometry, to_body
 #: Order of the flat panels in `FlatPanels` arrays.
 FLAT_NAMES = ("upper", "forebody", "nacelle")
 
-N_CHEB_AFT = 32  # Chebyshev terms of the aftbody mode table (ours: 1e-14 of max|phi| and of
-# max|phi'| on [L_f + L_n, L] for the calibrated beam; 24 terms give 1e-11, measured in
-# tests/test_fpm_kernel.py against the beam's own basis)
+N_CHEB_AFT = 32  # terms of the aftbody mode table (ours). For the literature beam the Chebyshev
+# coefficients fall to the rounding floor (1e-15 of each column's largest) by about the 20th;
+# tests/test_fpm.py checks the table against the beam's own modes to 1e-12 of max|phi| and
+# max|phi'| for that beam and for 4x softer and stiffer ones.
 
 
 def resolve(S, d):
@@ -80,14 +81,40 @@ def _cheb_fit_matrix(K):
     return x, A
 
 
+@functools.cache
+def _cheb_to_power(K):
+    """(K, K) integer matrix P with T_m(u) = sum_k P[m, k] u^k (NumPy, static; exact in f64
+    for K <= 50, |P| < 2^49)."""
+    P = np.zeros((K, K))
+    P[0, 0] = 1.0
+    if K > 1:
+        P[1, 1] = 1.0
+    for m in range(2, K):
+        P[m, 1:] = 2.0 * P[m - 1, :-1]
+        P[m] -= P[m - 2]
+    return P
+
+
 class ChebTable(eqx.Module):
-    """Chebyshev series of the mode shapes and slopes on [a, b] (ours).
+    """Polynomial table of the mode shapes and slopes on [a, b] (ours): fitted as a Chebyshev
+    series, evaluated as a polynomial in u = 2 (xi - a)/(b - a) - 1 by Horner's rule.
+
+    Horner's rule is a chain in which every intermediate has one user, so XLA fuses it into
+    one kernel per consumer. The Chebyshev three-term recurrence (each T_m used three times) was
+    split by XLA:CPU into ~30 kernels that each recomputed part of the recurrence: 24 % of the
+    vmapped model's kernel time, 28.6 kFLOP of its 61 kFLOP per point (issue 10). The power
+    basis on [-1, 1] costs accuracy only through sum_m |c_m| T_m(1+sqrt 2): for the calibrated
+    beam that is < 10 max|c| per column, i.e. ~1e-15 of max|phi| (tests/test_fpm.py checks the
+    table against the beam's own modes).
 
     Attributes:
-        coeffs: (K, 6) coefficients of (phi_1..3, phi'_1..3). a, b: interval [ft].
+        coeffs: (K, 6) power-basis coefficients in u of (phi_1..3, phi'_1..3).
+        cheb: (K, 6) the Chebyshev coefficients they were converted from.
+        a, b: interval [ft].
     """
 
     coeffs: jax.Array
+    cheb: jax.Array
     a: jax.Array
     b: jax.Array
 
@@ -97,24 +124,38 @@ class ChebTable(eqx.Module):
         dt = modes.coeffs.dtype
         xi = a + 0.5 * (jnp.asarray(x, dt) + 1.0) * (b - a)
         f = jnp.concatenate([modes.phi(xi), modes.dphi(xi)], axis=-1)
-        return ChebTable(coeffs=jnp.asarray(A, dt) @ f, a=a, b=b)
+        cheb = jnp.asarray(A, dt) @ f
+        return ChebTable(coeffs=jnp.asarray(_cheb_to_power(K).T, dt) @ cheb, cheb=cheb, a=a, b=b)
+
+    def _u(self, xi):
+        return 2.0 * (xi - self.a) / (self.b - self.a) - 1.0
 
     def __call__(self, xi):
         """(phi, phi') at xi (n,) -> two (n, 3) arrays."""
-        v = chebyshev_sum(2.0 * (xi - self.a) / (self.b - self.a) - 1.0, self.coeffs)
+        v = horner(self._u(xi), self.coeffs)
         return v[..., :3], v[..., 3:]
+
+    def contracted(self, xi, q):
+        """(sum_i phi_i q_i, sum_i phi'_i q_i) at xi (n,) -> two (n,) arrays: the modal sums
+        (e.g. the elastic deflection rate for q = eta_dot) evaluated from the two contracted
+        coefficient columns, 2 Horner chains instead of 6."""
+        c = jnp.stack([self.coeffs[:, :3] @ q, self.coeffs[:, 3:] @ q], axis=-1)
+        v = horner(self._u(xi), c)
+        return v[..., 0], v[..., 1]
+
+
+def horner(u, coeffs):
+    """sum_k coeffs[k] u^k at u (n,) -> (n, k), u clipped to [-1, 1] (Horner's rule)."""
+    u = jnp.clip(u, -1.0, 1.0)[..., None]
+    out = coeffs[-1] * jnp.ones_like(u)
+    for k in range(coeffs.shape[0] - 2, -1, -1):
+        out = out * u + coeffs[k]
+    return out
 
 
 def chebyshev_sum(u, coeffs):
-    """sum_m coeffs[m] T_m(u) at u (n,) -> (n, k), u clipped to [-1, 1].
-
-    T_m by the three-term recurrence, each term added as it is formed: every intermediate has
-    the shape of ``u``, so XLA fuses the whole sum into one elementwise kernel that computes
-    each T_m once per point. (Forming the table T_0..T_{K-1} as one (n, K) array first, by
-    concatenation, was fused by XLA:CPU into a kernel that recomputed the recurrence for every
-    entry: 37 % of the vmapped model's run time; issue 10.) Errors stay at the recurrence's
-    level (|T| <= 1).
-    """
+    """sum_m coeffs[m] T_m(u) at u (n,) -> (n, k), u clipped to [-1, 1] (three-term
+    recurrence; the reference `ChebTable` is checked against, not used per point)."""
     u = jnp.clip(u, -1.0, 1.0)[..., None]
     t0, t1 = jnp.ones_like(u), u
     out = coeffs[0] + coeffs[1] * t1

@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _aot, _paper, gas, units
+from .._fusion import materialise
 from .._jit import top_filter_jit
 from .._results import INVALID, Regime, flag
 from .._safe import double_where
@@ -162,7 +163,8 @@ def _aft_loads(af: Aftbody, p_e, T_e, M_e, p_inf, dtau2, eta_dot, Q, x_cg, opts,
     neg_p = jnp.zeros((), bool)
     if opts.unsteady:
         st = plume_state(p, p_e, T_e, M_e, gam)
-        v = surface_velocity(_mode_sum(phi, eta_dot), _mode_sum(dphi, eta_dot), offset, x, offset,
+        w_dot, slope_rate = af.table.contracted(xi, eta_dot)
+        v = surface_velocity(w_dot, slope_rate, offset, x, offset,
                              Q if opts.rigid_rate_piston else None)
         dp = piston_increment(st.rho, st.a, v, nrm)
         neg_p = jnp.any(p + dp < 0)
@@ -206,6 +208,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     from ..propulsion._scramjet import _core as engine
 
     x, regime, dtype = _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
+    x, regime = materialise((x, regime))
     veh = _cast(model.vehicle, dtype)
     sf = _cast(model.surfaces, dtype)
     opts = veh.options
@@ -213,7 +216,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     zero = jnp.zeros((), dtype)
 
     # --- freestream ---------------------------------------------------------------------------
-    atm = us76(x.h)
+    atm = materialise(us76(x.h))
     p_inf, T_inf = atm.p, atm.T
     M_inf = x.V / atm.a
     subsonic = M_inf <= 1.0
@@ -231,13 +234,15 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     d_el = x.alpha + x.delta_e + dtau2
     turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb, x.alpha + sf.eps_n,
                                        d_el, -d_el]), gamma=gam)
-    st = state_from_turn(turns, p_inf, T_inf, gam)
+    turns = materialise(turns)
+    st = materialise(state_from_turn(turns, p_inf, T_inf, gam))
     regime = regime | jnp.bitwise_or.reduce(st.regime)
 
     # --- engine (paper section 2.3, SPEC 7); the bow shock is the forebody panel's turn -------
     bow = jax.tree_util.tree_map(lambda a: a[1], turns)
     eng = engine(M_inf, p_inf, T_inf, d_fb, x.phi, veh.L_f, veh.tau_1L + dtau1, veh.h_i, veh.A_d,
                  veh.A_n, veh.eta_c, veh.f_st, veh.H_f, jnp.asarray(gam, dtype), bow=bow)
+    eng = materialise(eng)
     eng_regime = jnp.asarray(eng.regime, jnp.int32)
     regime = regime | eng_regime
     eng_ok = (eng_regime & int(INVALID)) == 0
