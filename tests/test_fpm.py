@@ -148,15 +148,22 @@ def test_aftbody_closed_form_vs_quadrature():
     assert float(g) == pytest.approx(fd, rel=1e-6)
 
 
-@pytest.mark.parametrize("ei_scale", [1.0, 0.25, 4.0])
-def test_aftbody_mode_table_equals_the_beams_modes(veh, ei_scale):
+@pytest.mark.parametrize("beam", ["literature", "calibrated", "calibrated_mass", "calibrated_ei"])
+def test_aftbody_mode_table_equals_the_beams_modes(veh, beam):
     """The per-point aftbody mode table (a power series in u evaluated by Horner's rule,
-    converted from a Chebyshev fit) against the beam's own modes, for the literature beam and
-    for a 4x softer and a 4x stiffer one, and against its own Chebyshev series."""
+    converted from a Chebyshev fit) against the beam's own modes, for the literature and the
+    calibrated beams and the calibrated one with its mass and EI shapes 1.5x (mode shapes that
+    need all 32 terms: 24 give 4e-11), and against its own Chebyshev series."""
     from jaxhsv.models._surfaces import chebyshev_sum
     from jaxhsv.structure import modes as beam_modes
+    from jaxhsv.vehicle import calibrated_vehicle
 
-    v = veh if ei_scale == 1.0 else eqx.tree_at(lambda m: m.beam.ei, veh, veh.beam.ei * ei_scale)
+    cal = calibrated_vehicle()
+    v = {"literature": veh, "calibrated": cal,
+         "calibrated_mass": eqx.tree_at(lambda m: m.beam.mass_shape, cal,
+                                        cal.beam.mass_shape * 1.5),
+         "calibrated_ei": eqx.tree_at(lambda m: m.beam.ei_shape, cal,
+                                      cal.beam.ei_shape * 1.5)}[beam]
     m = PhysicsModel(v)
     tab = m.surfaces.aft.table
     md = beam_modes(v.beam, 3)
