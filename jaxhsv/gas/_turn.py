@@ -4,6 +4,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from .._fusion import materialise
 from .._jit import top_jit
 from .._results import Regime
 from .._safe import double_where
@@ -98,7 +99,7 @@ def _turn(M1, delta, gamma):
         (~finite, Regime.NONFINITE_INPUT),
         (finite & ~supersonic, Regime.SUBSONIC),
     ) | jnp.where(finite & supersonic, branch_regime, jnp.int32(0))
-    valid = regime == 0
+    regime, valid = materialise((regime, regime == 0))  # jaxhsv._fusion
     nan = lambda v: jnp.where(valid, v, jnp.nan)
     return TurnResult(
         M2=nan(M2),

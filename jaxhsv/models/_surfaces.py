@@ -137,11 +137,24 @@ class ChebTable(eqx.Module):
 
     def contracted(self, xi, q):
         """(sum_i phi_i q_i, sum_i phi'_i q_i) at xi (n,) -> two (n,) arrays: the modal sums
-        (e.g. the elastic deflection rate for q = eta_dot) evaluated from the two contracted
-        coefficient columns, 2 Horner chains instead of 6."""
-        c = jnp.stack([self.coeffs[:, :3] @ q, self.coeffs[:, 3:] @ q], axis=-1)
-        v = horner(self._u(xi), c)
-        return v[..., 0], v[..., 1]
+        (e.g. the elastic deflection rate for q = eta_dot) by two Horner chains on the
+        contracted coefficients instead of six. The contraction is written per coefficient so
+        that XLA fuses it into the chain (as a (K, 2) array it was stored and transposed
+        between kernels: 5 % of the vmapped model's kernel time)."""
+        u = jnp.clip(self._u(xi), -1.0, 1.0)
+        a = self.coeffs
+        n_q = q.shape[-1]
+
+        def coef(k, col0):
+            return sum(a[k, col0 + i] * q[i] for i in range(n_q))
+
+        out = []
+        for col0 in (0, n_q):
+            v = coef(a.shape[0] - 1, col0) * jnp.ones_like(u)
+            for k in range(a.shape[0] - 2, -1, -1):
+                v = v * u + coef(k, col0)
+            out.append(v)
+        return out[0], out[1]
 
 
 def horner(u, coeffs):

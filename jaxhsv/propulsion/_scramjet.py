@@ -19,6 +19,7 @@ import jax.numpy as jnp
 
 from .. import gas, units
 from .._jit import top_jit
+from .._fusion import materialise
 from .._results import Regime, flag
 from .._safe import double_where
 from .._validate import check_range
@@ -180,9 +181,10 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
         51500.0,
         1.4,
     )
-    (M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma) = [
-        double_where(finite, a, s) for a, s in zip(args, nominal)
-    ]
+    # one kernel boundary for the sanitised inputs (jaxhsv._fusion: otherwise the isfinite chain
+    # over all 14 arguments is recomputed inside every kernel of the engine)
+    (M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma,
+     finite) = materialise([double_where(finite, a, s) for a, s in zip(args, nominal)] + [finite])
 
     # Domain guards that are not the gas functions' business (bad values => NaN + flag).
     supersonic_inf = M_inf > 1.0
