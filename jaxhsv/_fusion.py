@@ -17,22 +17,30 @@ carry no extra operations and no tie-splitting of the max.
 
 import jax
 import jax.numpy as jnp
+from jax import lax
+
+
+def _store_one(x):
+    # max(x, lowest) over a padded pair. max(x, x) would not do: XLA's simplifier folds it away
+    # (checked on the optimised HLO of a small program, as it would a sum with zero).
+    if jnp.issubdtype(x.dtype, jnp.bool_):
+        low, red = False, lax.reduce_or
+    else:
+        low = -jnp.inf if jnp.issubdtype(x.dtype, jnp.floating) else jnp.iinfo(x.dtype).min
+        red = lax.reduce_max
+    pair = lax.pad(x[..., None], jnp.asarray(low, x.dtype), [(0, 0, 0)] * x.ndim + [(0, 1, 0)])
+    return red(pair, axes=(x.ndim,))
 
 
 @jax.custom_jvp
-def _store(x):
-    # max(x, lowest) over a stacked pair. max(x, x) would not do: XLA's simplifier folds it away
-    # (checked on the optimised HLO of a small program, as for a sum with zero it would not be).
-    if jnp.issubdtype(x.dtype, jnp.bool_):
-        return jnp.any(jnp.stack([x, jnp.zeros_like(x)], axis=-1), axis=-1)
-    low = -jnp.inf if jnp.issubdtype(x.dtype, jnp.floating) else jnp.iinfo(x.dtype).min
-    return jnp.max(jnp.stack([x, jnp.full_like(x, low)], axis=-1), axis=-1)
+def _store(leaves):
+    return [_store_one(x) for x in leaves]
 
 
 @_store.defjvp
 def _store_jvp(primals, tangents):
-    (x,), (t,) = primals, tangents
-    return _store(x), t
+    (leaves,), (dots,) = primals, tangents
+    return _store(leaves), dots
 
 
 def materialise(tree):
@@ -40,8 +48,10 @@ def materialise(tree):
 
     Non-array leaves pass through.
     """
-
-    def one(x):
-        return _store(x) if isinstance(x, jax.Array) else x
-
-    return jax.tree_util.tree_map(one, tree)
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    idx = [i for i, x in enumerate(leaves) if isinstance(x, jax.Array)]
+    if idx:
+        stored = _store([leaves[i] for i in idx])
+        for i, v in zip(idx, stored):
+            leaves[i] = v
+    return jax.tree_util.tree_unflatten(treedef, leaves)

@@ -144,15 +144,12 @@ class ChebTable(eqx.Module):
         u = jnp.clip(self._u(xi), -1.0, 1.0)
         a = self.coeffs
         n_q = q.shape[-1]
-
-        def coef(k, col0):
-            return sum(a[k, col0 + i] * q[i] for i in range(n_q))
-
         out = []
         for col0 in (0, n_q):
-            v = coef(a.shape[0] - 1, col0) * jnp.ones_like(u)
+            c = sum(a[:, col0 + i] * q[i] for i in range(n_q))  # (K,), elementwise: fuses
+            v = c[-1] * jnp.ones_like(u)
             for k in range(a.shape[0] - 2, -1, -1):
-                v = v * u + coef(k, col0)
+                v = v * u + c[k]
             out.append(v)
         return out[0], out[1]
 

@@ -208,7 +208,6 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     from ..propulsion._scramjet import _core as engine
 
     x, regime, dtype = _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
-    x, regime = materialise((x, regime))
     veh = _cast(model.vehicle, dtype)
     sf = _cast(model.surfaces, dtype)
     opts = veh.options
@@ -234,7 +233,6 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     d_el = x.alpha + x.delta_e + dtau2
     turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb, x.alpha + sf.eps_n,
                                        d_el, -d_el]), gamma=gam)
-    turns = materialise(turns)
     st = materialise(state_from_turn(turns, p_inf, T_inf, gam))
     regime = regime | jnp.bitwise_or.reduce(st.regime)
 
