@@ -13,11 +13,18 @@ consumers (``InstructionFusion::IsExpensive``: reductions are expensive), so the
 computed once and stored. ``lax.optimization_barrier`` would say the same thing but XLA:CPU
 removes it before fusion. The derivative is the identity (a custom JVP), so autodiff graphs
 carry no extra operations and no tie-splitting of the max.
+
+The boundary is inserted only for values batched by ``jax.vmap`` (``jax.custom_batching``): a
+program for one flight condition (the trim, the Jacobian, a rollout step) has no per-node
+broadcasts to duplicate into, and there extra kernels only cost launches (a 200-step FPM rollout
+ran 15 % slower with them). Under ``vmap`` -- of the model, of a jitted point program, of a
+gradient -- the batched leaves get the boundary and unbatched ones pass through.
 """
 
 import jax
 import jax.numpy as jnp
 from jax import lax
+from jax.custom_batching import custom_vmap
 
 
 def _store_one(x):
@@ -32,9 +39,22 @@ def _store_one(x):
     return red(pair, axes=(x.ndim,))
 
 
+@custom_vmap
+def _barrier(leaves):
+    # Unbatched: the identity (a program for one point has no per-node broadcasts to duplicate
+    # into, and a boundary there only adds kernels: +15 % on a 200-step rollout, measured).
+    return leaves
+
+
+@_barrier.def_vmap
+def _barrier_vmap(axis_size, in_batched, leaves):
+    (flags,) = in_batched
+    return [_store_one(x) if b else x for x, b in zip(leaves, flags)], flags
+
+
 @jax.custom_jvp
 def _store(leaves):
-    return [_store_one(x) for x in leaves]
+    return _barrier(leaves)
 
 
 @_store.defjvp
