@@ -177,11 +177,6 @@ def test_aftbody_mode_table_equals_the_beams_modes(veh, beam):
     np.testing.assert_allclose(np.asarray(jnp.concatenate([phi, dphi], -1)),
                                np.asarray(chebyshev_sum(u, tab.cheb)), rtol=0,
                                atol=1e-14 * float(jnp.max(jnp.abs(tab.cheb))))
-    w, s = tab.contracted(xi, jnp.asarray([0.3, -1.1, 2.0]))
-    np.testing.assert_allclose(np.asarray(w), np.asarray(phi @ jnp.asarray([0.3, -1.1, 2.0])),
-                               rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(phi))) * 3.4)
-    np.testing.assert_allclose(np.asarray(s), np.asarray(dphi @ jnp.asarray([0.3, -1.1, 2.0])),
-                               rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(dphi))) * 3.4)
 
 
 def _dense_virtual_work(veh, modes, f, n=20001):

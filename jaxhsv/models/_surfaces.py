@@ -135,24 +135,6 @@ class ChebTable(eqx.Module):
         v = horner(self._u(xi), self.coeffs)
         return v[..., :3], v[..., 3:]
 
-    def contracted(self, xi, q):
-        """(sum_i phi_i q_i, sum_i phi'_i q_i) at xi (n,) -> two (n,) arrays: the modal sums
-        (e.g. the elastic deflection rate for q = eta_dot) by two Horner chains on the
-        contracted coefficients instead of six. The contraction is written per coefficient so
-        that XLA fuses it into the chain (as a (K, 2) array it was stored and transposed
-        between kernels: 5 % of the vmapped model's kernel time)."""
-        u = jnp.clip(self._u(xi), -1.0, 1.0)
-        a = self.coeffs
-        n_q = q.shape[-1]
-        out = []
-        for col0 in (0, n_q):
-            c = sum(a[:, col0 + i] * q[i] for i in range(n_q))  # (K,), elementwise: fuses
-            v = c[-1] * jnp.ones_like(u)
-            for k in range(a.shape[0] - 2, -1, -1):
-                v = v * u + c[k]
-            out.append(v)
-        return out[0], out[1]
-
 
 def horner(u, coeffs):
     """sum_k coeffs[k] u^k at u (n,) -> (n, k), u clipped to [-1, 1] (Horner's rule)."""
