@@ -31,6 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._fusion import materialise
 from ..aero import sqrt_map
 from ..vehicle import geometry, to_body
 
@@ -131,8 +132,9 @@ class ChebTable(eqx.Module):
         return 2.0 * (xi - self.a) / (self.b - self.a) - 1.0
 
     def __call__(self, xi):
-        """(phi, phi') at xi (n,) -> two (n, 3) arrays."""
-        v = horner(self._u(xi), self.coeffs)
+        """(phi, phi') at xi (n,) -> two (n, 3) arrays (stored once under vmap, before the
+        split, so that XLA does not evaluate the chain once per consumer: `materialise`)."""
+        v = materialise(horner(self._u(xi), self.coeffs))
         return v[..., :3], v[..., 3:]
 
 
