@@ -55,8 +55,7 @@ def test_materialise_is_the_identity_with_identity_derivative():
     for y in (jax.jit(materialise)(x), jax.jit(jax.vmap(materialise))(x)):  # vmap: the boundary
         np.testing.assert_array_equal(np.asarray(y), np.asarray(x))
         assert np.signbit(np.asarray(y)[1])
-    tree = {"i": jnp.asarray([-7, 2**31 - 1], jnp.int32), "b": jnp.asarray([True, False]),
-            "f": 2.0}
+    tree = {"i": jnp.asarray([-7, 2**31 - 1], jnp.int32), "b": jnp.asarray([True, False]), "f": 2.0}
     out = materialise(tree)
     np.testing.assert_array_equal(np.asarray(out["i"]), np.asarray(tree["i"]))
     np.testing.assert_array_equal(np.asarray(out["b"]), np.asarray(tree["b"]))
@@ -65,8 +64,9 @@ def test_materialise_is_the_identity_with_identity_derivative():
     np.testing.assert_array_equal(np.asarray(vb[0]), np.asarray(tree["i"]))
     np.testing.assert_array_equal(np.asarray(vb[1]), np.asarray(tree["b"]))
     g = jax.grad(lambda v: jnp.sum(jnp.sin(materialise(v * v))))(jnp.asarray([0.3, 1.2]))
-    np.testing.assert_allclose(np.asarray(g), 2 * np.array([0.3, 1.2]) * np.cos([0.09, 1.44]),
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        np.asarray(g), 2 * np.array([0.3, 1.2]) * np.cos([0.09, 1.44]), rtol=1e-15
+    )
     j = jax.jacfwd(lambda v: materialise(3.0 * v))(jnp.asarray([1.0, 2.0]))
     np.testing.assert_array_equal(np.asarray(j), 3.0 * np.eye(2))
 
@@ -81,22 +81,31 @@ def test_materialise_is_a_kernel_boundary_in_optimised_hlo():
         def g(x):
             y = mat(x * 2.0 + 1.0)
             return y[..., None] * jnp.arange(3.0) + y[..., None] ** 2
+
         f = jax.jit(jax.vmap(g) if batched else g)
         hlo = f.lower(jnp.ones(8)).compile().as_text()
-        return hlo[hlo.index("ENTRY"):].count(" fusion(")
+        return hlo[hlo.index("ENTRY") :].count(" fusion(")
 
     assert kernels(lambda v: v, True) == 1  # without: one kernel, the chain fused into it
     assert kernels(materialise, True) == 2  # with, under vmap: the chain is its own kernel
     assert kernels(materialise, False) == 1  # unbatched: nothing added
     # a jitted function called under vmap (how the model's point programs are batched)
     inner = jax.jit(lambda v: materialise(v * 2.0 + 1.0) ** 2)
-    hlo = jax.jit(jax.vmap(lambda v: inner(v) * jnp.arange(3.0))).lower(
-        jnp.ones(8)).compile().as_text()
-    assert hlo[hlo.index("ENTRY"):].count(" fusion(") == 2
+    hlo = (
+        jax.jit(jax.vmap(lambda v: inner(v) * jnp.arange(3.0)))
+        .lower(jnp.ones(8))
+        .compile()
+        .as_text()
+    )
+    assert hlo[hlo.index("ENTRY") :].count(" fusion(") == 2
     # derivatives under vmap and of vmap
     f = lambda v: jnp.sum(jnp.sin(materialise(v * v)))  # noqa: E731
     x = jnp.asarray([[0.3, 1.2], [0.5, -0.7]])
-    np.testing.assert_allclose(np.asarray(jax.vmap(jax.grad(f))(x)),
-                               np.asarray(2 * x * jnp.cos(x * x)), rtol=1e-15)
-    np.testing.assert_allclose(np.asarray(jax.jacfwd(lambda v: jax.vmap(f)(v))(x)).sum(),
-                               float(jnp.sum(2 * x * jnp.cos(x * x))), rtol=1e-14)
+    np.testing.assert_allclose(
+        np.asarray(jax.vmap(jax.grad(f))(x)), np.asarray(2 * x * jnp.cos(x * x)), rtol=1e-15
+    )
+    np.testing.assert_allclose(
+        np.asarray(jax.jacfwd(lambda v: jax.vmap(f)(v))(x)).sum(),
+        float(jnp.sum(2 * x * jnp.cos(x * x))),
+        rtol=1e-14,
+    )

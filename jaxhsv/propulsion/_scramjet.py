@@ -18,8 +18,8 @@ import jax
 import jax.numpy as jnp
 
 from .. import gas, units
-from .._jit import top_jit
 from .._fusion import materialise
+from .._jit import top_jit
 from .._results import Regime, flag
 from .._safe import double_where
 from .._validate import check_range
