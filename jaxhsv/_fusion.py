@@ -8,11 +8,15 @@ flags and NaN masks of the atmosphere, the five surface turns and the engine) wa
 dozens of kernels, once per node in the per-node ones.
 
 `materialise` marks a stage's outputs as a kernel boundary. It computes the exact identity
-max(x, -inf) as a *reduction* over a stacked pair (NaN stays NaN; only subnormals may be flushed to zero, as XLA:CPU may do in any kernel), and XLA never duplicates a reduction into its
-consumers (``InstructionFusion::IsExpensive``: reductions are expensive), so the values are
-computed once and stored. ``lax.optimization_barrier`` would say the same thing but XLA:CPU
-removes it before fusion. The derivative is the identity (a custom JVP), so autodiff graphs
-carry no extra operations and no tie-splitting of the max.
+max(x, -inf) as a *reduction* over a padded pair (NaN stays NaN; only subnormals may be flushed
+to zero, as XLA:CPU may do in any kernel). XLA does not fuse a reduction into its consumers, so
+the values are computed once and stored. What did not work (checked on optimised HLO and run
+times): ``max(x, x)`` (folded away by XLA's simplifier), ``lax.optimization_barrier`` (removed
+before fusion on CPU) and a division by a runtime 1 (divisions are "expensive", but XLA still
+fuses them into elementwise consumers: the duplication came back, 0.62 -> 0.69 s per 1e5 points).
+The derivative is the identity (a custom JVP), so autodiff graphs carry no extra operations and
+no tie-splitting of the max. The boundary writes and reads its values twice (the padded pair),
+so it pays where a chain would otherwise be recomputed in many kernels, not for its own sake.
 
 The boundary is inserted only for values batched by ``jax.vmap`` (``jax.custom_batching``): a
 program for one flight condition (the trim, the Jacobian, a rollout step) has no per-node
