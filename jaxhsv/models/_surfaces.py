@@ -39,10 +39,10 @@ from ..vehicle import geometry, to_body
 #: Order of the flat panels in `FlatPanels` arrays.
 FLAT_NAMES = ("upper", "forebody", "nacelle")
 
-N_CHEB_AFT = 32  # terms of the aftbody mode table (ours). For the literature beam the Chebyshev
-# coefficients fall to the rounding floor (1e-15 of each column's largest) by about the 20th;
-# tests/test_fpm.py checks the table against the beam's own modes to 1e-12 of max|phi| and
-# max|phi'| for that beam and for 4x softer and stiffer ones.
+N_CHEB_AFT = 32  # terms of the aftbody mode table (ours). The calibrated beam needs all of them
+# (24 terms: 4e-11 of max|phi'|); tests/test_fpm.py checks the table against the beam's own modes
+# to 1e-12 of max|phi| and max|phi'| (7e-15 measured) for the literature and calibrated beams and
+# the calibrated one with 1.5x mass and EI shapes.
 
 
 def resolve(S, d):
@@ -104,9 +104,9 @@ class ChebTable(eqx.Module):
     one kernel per consumer. The Chebyshev three-term recurrence (each T_m used three times) was
     split by XLA:CPU into ~30 kernels that each recomputed part of the recurrence: 24 % of the
     vmapped model's kernel time, 28.6 kFLOP of its 61 kFLOP per point (issue 10). The power
-    basis on [-1, 1] costs accuracy only through sum_m |c_m| T_m(1+sqrt 2): for the calibrated
-    beam that is < 10 max|c| per column, i.e. ~1e-15 of max|phi| (tests/test_fpm.py checks the
-    table against the beam's own modes).
+    basis on [-1, 1] costs accuracy only through sum_m |c_m| (1 + sqrt 2)^m: for the literature
+    and calibrated beams that is 2-17 times max|c| per column, i.e. ~1e-15 of max|phi|
+    (tests/test_fpm.py checks the table against the beam's own modes).
 
     Attributes:
         coeffs: (K, 6) power-basis coefficients in u of (phi_1..3, phi'_1..3).
@@ -148,8 +148,9 @@ def horner(u, coeffs):
 
 
 def chebyshev_sum(u, coeffs):
-    """sum_m coeffs[m] T_m(u) at u (n,) -> (n, k), u clipped to [-1, 1] (three-term
-    recurrence; the reference `ChebTable` is checked against, not used per point)."""
+    """sum_m coeffs[m] T_m(u) at u (n,) -> (n, k), u clipped to [-1, 1], by the three-term
+    recurrence: the reference that tests check `ChebTable`'s power series against (not used per
+    point)."""
     u = jnp.clip(u, -1.0, 1.0)[..., None]
     t0, t1 = jnp.ones_like(u), u
     out = coeffs[0] + coeffs[1] * t1
