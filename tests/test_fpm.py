@@ -148,13 +148,23 @@ def test_aftbody_closed_form_vs_quadrature():
     assert float(g) == pytest.approx(fd, rel=1e-6)
 
 
+def chebyshev_sum(u, coeffs):
+    """sum_m coeffs[m] T_m(u) by the three-term recurrence (the reference for the table's power
+    series; u in [-1, 1])."""
+    t0, t1 = np.ones_like(u)[..., None], u[..., None]
+    out = coeffs[0] + coeffs[1] * t1
+    for m in range(2, coeffs.shape[0]):
+        t0, t1 = t1, 2.0 * u[..., None] * t1 - t0
+        out = out + coeffs[m] * t1
+    return out
+
+
 @pytest.mark.parametrize("beam", ["literature", "calibrated", "calibrated_mass", "calibrated_ei"])
 def test_aftbody_mode_table_equals_the_beams_modes(veh, beam):
     """The per-point aftbody mode table (a power series in u evaluated by Horner's rule,
     converted from a Chebyshev fit) against the beam's own modes, for the literature and the
     calibrated beams and the calibrated one with its mass and EI shapes 1.5x (mode shapes that
     need all 32 terms: 24 give 4e-11), and against its own Chebyshev series."""
-    from jaxhsv.models._surfaces import chebyshev_sum
     from jaxhsv.structure import modes as beam_modes
     from jaxhsv.vehicle import calibrated_vehicle
 
@@ -175,7 +185,7 @@ def test_aftbody_mode_table_equals_the_beams_modes(veh, beam):
         assert np.all(err < 1e-12), err
     u = 2.0 * (xi - tab.a) / (tab.b - tab.a) - 1.0
     np.testing.assert_allclose(np.asarray(jnp.concatenate([phi, dphi], -1)),
-                               np.asarray(chebyshev_sum(u, tab.cheb)), rtol=0,
+                               chebyshev_sum(np.asarray(u), np.asarray(tab.cheb)), rtol=0,
                                atol=1e-14 * float(jnp.max(jnp.abs(tab.cheb))))
 
 

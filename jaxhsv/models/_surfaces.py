@@ -128,13 +128,10 @@ class ChebTable(eqx.Module):
         cheb = jnp.asarray(A, dt) @ f
         return ChebTable(coeffs=jnp.asarray(_cheb_to_power(K).T, dt) @ cheb, cheb=cheb, a=a, b=b)
 
-    def _u(self, xi):
-        return 2.0 * (xi - self.a) / (self.b - self.a) - 1.0
-
     def __call__(self, xi):
         """(phi, phi') at xi (n,) -> two (n, 3) arrays (stored once under vmap, before the
         split, so that XLA does not evaluate the chain once per consumer: `materialise`)."""
-        v = materialise(horner(self._u(xi), self.coeffs))
+        v = materialise(horner(2.0 * (xi - self.a) / (self.b - self.a) - 1.0, self.coeffs))
         return v[..., :3], v[..., 3:]
 
 
@@ -144,19 +141,6 @@ def horner(u, coeffs):
     out = coeffs[-1] * jnp.ones_like(u)
     for k in range(coeffs.shape[0] - 2, -1, -1):
         out = out * u + coeffs[k]
-    return out
-
-
-def chebyshev_sum(u, coeffs):
-    """sum_m coeffs[m] T_m(u) at u (n,) -> (n, k), u clipped to [-1, 1], by the three-term
-    recurrence: the reference that tests check `ChebTable`'s power series against (not used per
-    point)."""
-    u = jnp.clip(u, -1.0, 1.0)[..., None]
-    t0, t1 = jnp.ones_like(u), u
-    out = coeffs[0] + coeffs[1] * t1
-    for m in range(2, coeffs.shape[0]):
-        t0, t1 = t1, 2.0 * u * t1 - t0
-        out = out + coeffs[m] * t1
     return out
 
 

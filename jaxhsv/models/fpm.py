@@ -163,8 +163,7 @@ def _aft_loads(af: Aftbody, p_e, T_e, M_e, p_inf, dtau2, eta_dot, Q, x_cg, opts,
     neg_p = jnp.zeros((), bool)
     if opts.unsteady:
         st = plume_state(p, p_e, T_e, M_e, gam)
-        w_dot, slope_rate = _mode_sum(phi, eta_dot), _mode_sum(dphi, eta_dot)
-        v = surface_velocity(w_dot, slope_rate, offset, x, offset,
+        v = surface_velocity(_mode_sum(phi, eta_dot), _mode_sum(dphi, eta_dot), offset, x, offset,
                              Q if opts.rigid_rate_piston else None)
         dp = piston_increment(st.rho, st.a, v, nrm)
         neg_p = jnp.any(p + dp < 0)
