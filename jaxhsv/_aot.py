@@ -123,10 +123,10 @@ def exported(fn, name: str | None = None, *, inline_under_trace: bool = False, p
     ``top_filter_jit`` does) instead of a nested jit. ``point``: a point program, compiled with
     `jaxhsv._xla.point_options` (both the plain jit and the stored program's executable).
     """
-    from ._jit import _at_top_level, point_jit
+    from ._jit import _at_top_level, point_filter_jit
 
     name = name or fn.__name__
-    jitted = point_jit(lambda kw: eqx.filter_jit(fn, **kw)) if point else eqx.filter_jit(fn)
+    jitted = point_filter_jit(fn) if point else eqx.filter_jit(fn)
     memo: dict = {}
 
     @functools.wraps(fn)

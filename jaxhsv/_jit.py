@@ -66,6 +66,11 @@ def point_jit(make):
     return _Lazy(make)
 
 
+def point_filter_jit(fn):
+    """``equinox.filter_jit(fn)`` as a point program (`point_jit`)."""
+    return _Lazy(lambda kw: eqx.filter_jit(fn, **kw))
+
+
 def _wrap(fn, jitted):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
@@ -91,5 +96,5 @@ def top_filter_jit(fn=None, *, point: bool = False):
     if fn is None:
         return functools.partial(top_filter_jit, point=point)
     if point:
-        return _wrap(fn, point_jit(lambda kw: eqx.filter_jit(fn, **kw)))
+        return _wrap(fn, point_filter_jit(fn))
     return _wrap(fn, eqx.filter_jit(fn))

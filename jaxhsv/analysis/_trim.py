@@ -36,7 +36,7 @@ import numpy as np
 
 from .. import _aot
 from .._ad import jacfwd_columns
-from .._jit import point_jit, top_filter_jit
+from .._jit import point_filter_jit, point_jit, top_filter_jit
 from .._results import INVALID, describe as describe_regime
 from .._validate import check_range, check_shape, is_concrete
 from ..dynamics._eom import eom_and_forces, eom_jacobian
@@ -531,14 +531,14 @@ def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
 
 
 # The eager trim's small programs are point programs (jaxhsv._xla.point_options).
-_start_jit = point_jit(lambda kw: eqx.filter_jit(_start, **kw))
-_update_jit = point_jit(lambda kw: eqx.filter_jit(
+_start_jit = point_filter_jit(_start)
+_update_jit = point_filter_jit(
     lambda model, V, s, kernel, p, lo, hi, max_steps, newton: _loop_update(
-        s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton), **kw))
-_finish_jit = point_jit(lambda kw: eqx.filter_jit(_finish, **kw))
-_init_jit = point_jit(lambda kw: eqx.filter_jit(_loop_init, **kw))
+        s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton))
+_finish_jit = point_filter_jit(_finish)
+_init_jit = point_filter_jit(_loop_init)
 _to_phys_jit = point_jit(lambda kw: jax.jit(_to_phys, **kw))
-_trim_state_jit = point_jit(lambda kw: eqx.filter_jit(trim_state, **kw))
+_trim_state_jit = point_filter_jit(trim_state)
 
 
 def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):

@@ -4,13 +4,12 @@ The paper's eq. 26 with its misprints corrected (q_dot = M/I_yy, theta_dot = Q),
 constant g, written once for any ``AbstractModel`` (the physics-based model or a curve fit).
 """
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 
 from .. import _aot
 from .._ad import jacfwd_columns
-from .._jit import point_jit
+from .._jit import point_filter_jit
 from ..models.base import AbstractModel, Forces
 
 
@@ -133,7 +132,7 @@ def eom(model: AbstractModel, x, u) -> jax.Array:
     return eom_and_forces(model, x, u)[0]
 
 
-eom_jit = point_jit(lambda kw: eqx.filter_jit(eom, **kw))
+eom_jit = point_filter_jit(eom)
 
 
 def eom_jacobian(model: AbstractModel, x, u):

@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from .._jit import point_jit
+from .._jit import point_filter_jit
 from .._validate import _fmt, is_concrete
 
 
@@ -559,4 +559,4 @@ def with_options(vehicle: Vehicle, **changes) -> Vehicle:
 
 # `geometry` as one compiled point program for `validate` (concrete vehicles): evaluated op by
 # op it dispatched about 17 small programs, each a persistent-cache read in a warm CLI call.
-_geometry_jit = point_jit(lambda kw: eqx.filter_jit(geometry, **kw))
+_geometry_jit = point_filter_jit(geometry)
