@@ -18,17 +18,21 @@ The derivative is the identity (a custom JVP), so autodiff graphs carry no extra
 no tie-splitting of the max. The boundary writes and reads its values twice (the padded pair),
 so it pays where a chain would otherwise be recomputed in many kernels, not for its own sake.
 
-The boundary is inserted only for values batched by ``jax.vmap`` (``jax.custom_batching``): a
-program for one flight condition (the trim, the Jacobian, a rollout step) has no per-node
-broadcasts to duplicate into, and there extra kernels only cost launches (a 200-step FPM rollout
-ran 15 % slower with them). Under ``vmap`` -- of the model, of a jitted point program, of a
-gradient -- the batched leaves get the boundary and unbatched ones pass through.
+The boundary is unconditional: it pays in programs for one flight condition as much as under
+``vmap``. There the per-node work (the aftbody's mode table at its 16 plume-graded nodes, the
+nodes' mode sums) and every value read by several kernels (the regime mask that NaN-fills each
+output) were recomputed in each consumer too: the optimised HLO of one EOM evaluation held
+11,393 fused instructions for 3,189 traced equations, its JVP 37,992. With the boundaries
+(2026-12-18, 2-core machine, a 1,000-evaluation scan, back to back): the EOM 31 -> 19 us an
+evaluation, its JVP 105 -> 54 us, its VJP 140 -> 81 us, and the gradient of a 200-step rollout
+compiled in 10.0 s instead of 14.7 s (docs/performance.md). An earlier, vmap-only version kept
+the boundary out of point programs after a 200-step rollout ran 15 % slower with it; that was
+measured before the table and the stages took their present form and no longer holds.
 """
 
 import jax
 import jax.numpy as jnp
 from jax import lax
-from jax.custom_batching import custom_vmap
 
 
 def _store_one(x):
@@ -43,22 +47,9 @@ def _store_one(x):
     return red(pair, axes=(x.ndim,))
 
 
-@custom_vmap
-def _barrier(leaves):
-    # Unbatched: the identity (a program for one point has no per-node broadcasts to duplicate
-    # into, and a boundary there only adds kernels: +15 % on a 200-step rollout, measured).
-    return leaves
-
-
-@_barrier.def_vmap
-def _barrier_vmap(axis_size, in_batched, leaves):
-    (flags,) = in_batched
-    return [_store_one(x) if b else x for x, b in zip(leaves, flags)], flags
-
-
 @jax.custom_jvp
 def _store(leaves):
-    return _barrier(leaves)
+    return [_store_one(x) for x in leaves]
 
 
 @_store.defjvp

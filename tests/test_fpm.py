@@ -189,6 +189,29 @@ def test_aftbody_mode_table_equals_the_beams_modes(veh, beam):
                                atol=1e-14 * float(jnp.max(jnp.abs(tab.cheb))))
 
 
+
+def test_aftbody_mode_table_derivatives_are_the_polynomials():
+    """The stored table's custom JVP (the slope polynomial for u, the same polynomial of the
+    tangent coefficients for the coefficients) against JAX's own derivatives of Horner's rule:
+    gradients and second derivatives in u and in the coefficients, under jit and vmap, with u
+    inside and outside [-1, 1] (clipped: zero slope there)."""
+    from jaxhsv.models._surfaces import _stored_poly, horner
+
+    rng = np.random.default_rng(3)
+    c = jnp.asarray(rng.normal(size=(32, 6)) / (1.0 + np.arange(32))[:, None] ** 2)
+    u = jnp.concatenate([jnp.linspace(-0.999, 0.999, 15), jnp.asarray([-1.3, 1.2])])
+    w = jnp.asarray(rng.normal(size=(17, 6)))
+    ours = lambda c, u: jnp.sum(w * jnp.sin(_stored_poly(c, u)))  # noqa: E731
+    ref = lambda c, u: jnp.sum(w * jnp.sin(horner(u, c)))  # noqa: E731
+    for arg in (0, 1):
+        for d in (jax.grad, lambda f, a: jax.jacfwd(jax.grad(f, a), a)):
+            got, want = jax.jit(d(ours, arg))(c, u), d(ref, arg)(c, u)
+            np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=0,
+                                       atol=1e-13 * float(jnp.max(jnp.abs(want))))
+    np.testing.assert_array_equal(np.asarray(jax.vmap(lambda v: _stored_poly(c, v))(u[:, None])),
+                                  np.asarray(jax.vmap(lambda v: horner(v, c))(u[:, None])))
+    np.testing.assert_array_equal(np.asarray(jax.grad(ours, 1)(c, u))[-2:], 0.0)
+
 def _dense_virtual_work(veh, modes, f, n=20001):
     """Independent N_i: composite trapezoid on a dense uniform grid of every surface's load."""
     g = geometry(veh)

@@ -72,9 +72,9 @@ def test_materialise_is_the_identity_with_identity_derivative():
 
 
 def test_materialise_is_a_kernel_boundary_in_optimised_hlo():
-    """The reason materialise exists: under vmap XLA must compute a cheap chain once and store it
-    instead of fusing (recomputing) it into each consumer; unbatched it must add nothing. A
-    canary for XLA upgrades that fold it away."""
+    """The reason materialise exists: XLA must compute a cheap chain once and store it instead
+    of fusing (recomputing) it into each consumer, batched or not. A canary for XLA upgrades
+    that fold it away."""
     from jaxhsv._fusion import materialise
 
     def kernels(mat, batched):
@@ -88,7 +88,8 @@ def test_materialise_is_a_kernel_boundary_in_optimised_hlo():
 
     assert kernels(lambda v: v, True) == 1  # without: one kernel, the chain fused into it
     assert kernels(materialise, True) == 2  # with, under vmap: the chain is its own kernel
-    assert kernels(materialise, False) == 1  # unbatched: nothing added
+    assert kernels(lambda v: v, False) == 1
+    assert kernels(materialise, False) == 2  # and for one point (issue 10: point programs)
     # a jitted function called under vmap (how the model's point programs are batched)
     inner = jax.jit(lambda v: materialise(v * 2.0 + 1.0) ** 2)
     hlo = (

@@ -233,7 +233,7 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
         return u
 
     def vf(t, x, args):
-        return _eom_kernel(args, x, control(t, x))[0]
+        return _eom_xdot(args, x, control(t, x))
 
     ts = jnp.linspace(0.0, t_final, n_save, dtype=dtype)
     if adaptive:
@@ -265,6 +265,14 @@ def _eom_kernel(model, x, u):
     linearisation of that one jaxpr (the gradient's trace time roughly halves, issue 10)."""
     xdot, forces = eom_and_forces(model, x, u)
     return xdot, jnp.asarray(forces.regime, jnp.int32)
+
+
+# Reverse mode recomputes each stage's model evaluation from its inputs instead of storing its
+# linearisation: that is ~790 residual arrays a stage, each written to and read from the stage
+# loop's stacks by its own small kernel. Measured on the gradient of a 200-step rollout
+# (benchmarks.bench_compile, 2-core machine, back to back): trace 9.8 -> 7.0 s, compile
+# 8.5 -> 8.0 s, run 157 -> 149 ms; forward programs are unchanged (issue 10).
+_eom_xdot = eqx.filter_checkpoint(lambda model, x, u: _eom_kernel(model, x, u)[0])
 
 
 def _assess(model, ts, xs, control, envelope, solver_result):

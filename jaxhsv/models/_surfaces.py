@@ -129,9 +129,9 @@ class ChebTable(eqx.Module):
         return ChebTable(coeffs=jnp.asarray(_cheb_to_power(K).T, dt) @ cheb, cheb=cheb, a=a, b=b)
 
     def __call__(self, xi):
-        """(phi, phi') at xi (n,) -> two (n, 3) arrays (stored once under vmap, before the
-        split, so that XLA does not evaluate the chain once per consumer: `materialise`)."""
-        v = materialise(horner(2.0 * (xi - self.a) / (self.b - self.a) - 1.0, self.coeffs))
+        """(phi, phi') at xi (n,) -> two (n, 3) arrays (stored once, before the split, so that
+        XLA does not evaluate the chain once per consumer: `materialise`)."""
+        v = _stored_poly(self.coeffs, 2.0 * (xi - self.a) / (self.b - self.a) - 1.0)
         return v[..., :3], v[..., 3:]
 
 
@@ -142,6 +142,35 @@ def horner(u, coeffs):
     for k in range(coeffs.shape[0] - 2, -1, -1):
         out = out * u + coeffs[k]
     return out
+
+
+@jax.custom_jvp
+def _stored_poly(coeffs, u):
+    """`horner` stored as one kernel (`materialise`), with the derivative in u as a second
+    polynomial: the JVP of Horner's chain is a chain of pairs that needs every intermediate of
+    the primal one, which XLA recomputed in each consumer (44k of the 96k fused operations of
+    the EOM's JVP; issue 10). The tangent in u is sum_k k c_k u^(k-1) du (zero where u is
+    clipped), also stored once; the tangent in the coefficients (design sensitivities through
+    the vehicle's modes) is the same polynomial of the tangent coefficients."""
+    return materialise(horner(u, coeffs))
+
+
+@functools.partial(_stored_poly.defjvp, symbolic_zeros=True)
+def _stored_poly_jvp(primals, tangents):
+    from jax.custom_derivatives import SymbolicZero
+
+    coeffs, u = primals
+    dc, du = tangents
+    out = _stored_poly(coeffs, u)
+    t = jnp.zeros_like(out)
+    if not isinstance(dc, SymbolicZero):
+        t = t + horner(u, dc)  # linear in the coefficients
+    if not isinstance(du, SymbolicZero):
+        k = jnp.arange(1, coeffs.shape[0], dtype=coeffs.dtype)[:, None]
+        slope = _stored_poly(coeffs[1:] * k, u)  # d/du, a primal value: stored once
+        inside = (jnp.abs(u) <= 1.0)[..., None]
+        t = t + jnp.where(inside, slope, 0.0) * du[..., None]
+    return out, t
 
 
 class FlatPanels(eqx.Module):
