@@ -230,6 +230,34 @@ def test_rollout_gradient_vs_fd_and_explicit_adjoint(parker_trim):
         assert float(g_new[j]) == pytest.approx(fd, rel=1e-5), j
 
 
+
+@pytest.mark.parametrize("dtype", [jnp.float64, jnp.float32])
+def test_fixed_step_rollout_takes_diffrax_steps(parker_trim, dtype):
+    """The default fixed-step rollout (a lax.scan over the solver's own step, issue 10) against
+    diffrax.diffeqsolve on the same vector field with the states saved at its steps: the same
+    step times and states (to rounding; bitwise on the machine it was written on). Saved
+    points that do not fall on steps (n_save - 1 not dividing the step count) go through
+    diffeqsolve's interpolation instead."""
+    from jaxhsv.dynamics import eom
+
+    m, r = parker_trim
+    x0 = r.x.at[1].add(1e-3).astype(dtype)
+    u = r.u.astype(dtype)
+    got = simulate(m, x0, 0.5, inputs=u, dt=0.01)
+    t = lambda v: jnp.asarray(v, dtype)  # noqa: E731  (simulate's times are in the state's dtype)
+    ref = diffrax.diffeqsolve(
+        diffrax.ODETerm(lambda t, x, a: eom(m, x, u).astype(dtype)), diffrax.Tsit5(), t(0.0),
+        t(0.5), t(0.5 / 50), x0, saveat=diffrax.SaveAt(t0=True, steps=True), max_steps=50,
+        adjoint=diffrax.RecursiveCheckpointAdjoint(checkpoints=50))
+    assert got.xs.dtype == dtype and got.xs.shape == (51, 5)
+    tol = 1e-13 if dtype == jnp.float64 else 1e-5
+    scale = np.max(np.abs(np.asarray(ref.ys, float)), axis=0)
+    assert np.max(np.abs(np.asarray(got.xs, float) - np.asarray(ref.ys, float)) / scale) < tol
+    between = simulate(m, x0, 0.5, inputs=u, dt=0.01, n_save=8)  # 50 steps, 7 intervals
+    assert between.xs.shape == (8, 5) and int(between.result) == 0
+    np.testing.assert_allclose(np.asarray(between.xs[-1], float), np.asarray(got.xs[-1], float),
+                               rtol=1e-12 if dtype == jnp.float64 else 1e-5)
+
 def test_feedback_as_partial_reuses_the_rollout_program_and_lambdas_do_not(count_traces):
     """simulate's docstring: a callable is keyed by identity, so a new lambda per call compiles
     the rollout again; one function with its gains as array arguments (jax.tree_util.Partial)

@@ -2,9 +2,12 @@
 
 Built on diffrax. Defaults are chosen so that ``jax.vmap`` and reverse-mode differentiation are
 cheap and reproducible: a fixed-step explicit Runge-Kutta method (Tsit5 by default) with a fixed
-step count, no adaptive step control (so every member of a vmapped batch takes the same steps),
-and ``RecursiveCheckpointAdjoint`` for ``jax.grad``. For ``jax.jacfwd`` through a rollout pass
-``adjoint=diffrax.ForwardMode()``.
+step count, no adaptive step control (so every member of a vmapped batch takes the same steps).
+With fixed steps and the saved points on steps (the default) the rollout is a ``lax.scan`` over
+the diffrax solver's own step -- diffrax's numbers, without its checkpointed loop, so that
+``jax.grad`` runs no step twice (`_step_scan`); otherwise (adaptive steps, saved points between
+steps, or an ``adjoint`` passed) ``diffrax.diffeqsolve``. For ``jax.jacfwd`` through a rollout
+pass ``adjoint=diffrax.ForwardMode()``.
 
 Leaving the valid envelope is reported, never hidden: the result carries the OR of the model's
 regime flags over the saved points, a ``result`` bit set (``SimCode``) and the first saved time
@@ -82,7 +85,7 @@ class SimulationResult(eqx.Module):
         regime: OR of the model's regime flags over the saved points (int32).
         result: ``SimCode`` bits (int32), 0 when the rollout stayed valid throughout.
         t_exit: first saved time at which a ``result`` bit was raised [s]; inf if never.
-        solver_result: 0 when diffrax reported success, 1 otherwise (int32).
+        solver_result: 0 when the solver reported success at every step, 1 otherwise (int32).
         state_names: names of the states (static).
     """
 
@@ -146,9 +149,12 @@ def simulate(
             (default: every step).
         solver: a diffrax solver (default ``diffrax.Tsit5()``; ``diffrax.Heun()`` or
             ``diffrax.Euler()`` are cheaper, less accurate).
-        adjoint: diffrax adjoint (default ``RecursiveCheckpointAdjoint`` with a checkpoint at
-            every fixed step, so reverse mode recomputes nothing; use
-            ``diffrax.ForwardMode()`` under ``jax.jacfwd``).
+        adjoint: diffrax adjoint. Default: with fixed steps and ``n_save - 1`` dividing the
+            step count, no diffeqsolve at all (the scan of the module docstring: reverse mode
+            stores each stage's input and recomputes its model evaluation); otherwise
+            ``RecursiveCheckpointAdjoint`` with a checkpoint at every fixed step (diffrax's
+            treeverse schedule when adaptive). Passing one selects ``diffeqsolve``; use
+            ``diffrax.ForwardMode()`` under ``jax.jacfwd``.
         adaptive: use a PID step-size controller with ``rtol``/``atol`` instead of fixed steps
             (vmapped members then share the step sequence of the worst one).
         rtol, atol: tolerances for ``adaptive``.
@@ -183,9 +189,10 @@ def simulate(
         envelope = Envelope()
     if solver is None:
         solver = diffrax.Tsit5()
-    if adjoint is None:
-        # Fixed steps: checkpoint every step (memory n_steps x state, tiny here) so reverse
-        # mode does no recomputation; adaptive: diffrax's default treeverse schedule.
+    if adjoint is None and not _on_step_grid(adaptive, n_steps, n_save):
+        # Fixed steps with saved points between steps: diffrax, checkpointing every step
+        # (memory n_steps x state) so reverse mode recomputes one step at a time; adaptive:
+        # diffrax's default treeverse schedule. (Otherwise adjoint=None selects the scan.)
         adjoint = diffrax.RecursiveCheckpointAdjoint(checkpoints=None if adaptive else n_steps)
     if max_steps is None:
         max_steps = n_steps if not adaptive else 16 * n_steps
@@ -236,12 +243,16 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
         return _eom_xdot(args, x, control(t, x))
 
     ts = jnp.linspace(0.0, t_final, n_save, dtype=dtype)
+    term = diffrax.ODETerm(vf)
+    if adjoint is None:  # fixed steps, every saved point on a step (simulate)
+        xs, failed = _step_scan(term, solver, model, x0, t_final, n_steps, n_save)
+        return _assess(model, ts, xs, control, envelope, failed)
     if adaptive:
         controller = diffrax.PIDController(rtol=rtol, atol=atol)
     else:
         controller = diffrax.ConstantStepSize()
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(vf),
+        term,
         solver,
         t0=0.0,
         t1=t_final,
@@ -254,7 +265,49 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
         max_steps=max_steps,
         throw=False,
     )
-    return _assess(model, ts, sol.ys, control, envelope, sol.result)
+    return _assess(model, ts, sol.ys, control, envelope, sol.result != diffrax.RESULTS.successful)
+
+
+def _on_step_grid(adaptive, n_steps, n_save):
+    """True when a rollout runs as `_step_scan`: fixed steps and every saved time on a step."""
+    return (not adaptive) and n_save >= 2 and n_steps % (n_save - 1) == 0
+
+
+def _step_scan(term, solver, model, x0, t_final, n_steps, n_save):
+    """A fixed-step rollout as a ``lax.scan`` over the diffrax solver's own step (so the
+    numbers are diffrax's, the same tableau and step times), saving the state after every
+    ``n_steps / (n_save - 1)``-th step.
+
+    Why not ``diffeqsolve``: its checkpointed loop makes reverse mode run each step forward
+    again before differentiating it. Under the scan, reverse mode stores each stage's input
+    (the model evaluation is rematerialised from it: `_eom_xdot`) and runs no step twice: on
+    the gradient of a 200-step FPM rollout, 150 -> 105 ms, 4.3x the forward instead of 5.9x,
+    compile 8.3 -> 6.4 s (issue 10, docs/performance.md). The scan is differentiable in forward
+    mode too (``jax.jacfwd`` needs no ``diffrax.ForwardMode()`` here).
+
+    Returns:
+        (states at the saved times (n_save, n_x), True if any step reported a failure).
+    """
+    import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
+
+    tdt = x0.dtype  # diffeqsolve's time dtype here: that of the saved times (= the state's)
+    t_end, dt0 = jnp.asarray(t_final, tdt), jnp.asarray(t_final / n_steps, tdt)
+    n = jnp.asarray(n_steps, jnp.int32)
+
+    def step(carry, k):
+        # diffrax's ConstantStepSize times, written as it computes them (so that XLA rounds
+        # them alike): t_1 = t0 + dt0, t_k = t1 (k / n), the last one exactly t1
+        y, st, failed, t0 = carry
+        t1 = jnp.where(k == 1, dt0, t_end * (k.astype(tdt) / n.astype(tdt)))
+        t1 = jnp.where(k == n, t_end, t1)
+        y, _, _, st, res = solver.step(term, t0, t1, y, model, st, False)
+        return (y, st, failed | (res != diffrax.RESULTS.successful), t1), y
+
+    state = solver.init(term, jnp.zeros((), tdt), dt0, x0, model)
+    init = (x0, state, jnp.zeros((), bool), jnp.zeros((), tdt))
+    (_, _, failed, _), ys = jax.lax.scan(step, init, jnp.arange(1, n_steps + 1, dtype=jnp.int32))
+    every = n_steps // (n_save - 1)
+    return jnp.concatenate([x0[None], ys[every - 1::every]]), failed
 
 
 @eqx.filter_jit
@@ -275,10 +328,9 @@ def _eom_kernel(model, x, u):
 _eom_xdot = eqx.filter_checkpoint(lambda model, x, u: _eom_kernel(model, x, u)[0])
 
 
-def _assess(model, ts, xs, control, envelope, solver_result):
-    """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe)."""
-    import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
-
+def _assess(model, ts, xs, control, envelope, failed):
+    """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe);
+    ``failed``: the solver reported a failure."""
     us = jax.vmap(control)(ts, xs)
     regimes = jax.vmap(lambda x, u: _eom_kernel(model, x, u)[1])(xs, us)
     finite = jnp.all(jnp.isfinite(xs), axis=-1)
@@ -294,7 +346,6 @@ def _assess(model, ts, xs, control, envelope, solver_result):
         | jnp.where(in_V | ~finite, 0, int(SimCode.VELOCITY_ENVELOPE))
         | jnp.where(in_a | ~finite, 0, int(SimCode.ALPHA_ENVELOPE))
     ).astype(jnp.int32)
-    failed = solver_result != diffrax.RESULTS.successful
     result = jnp.bitwise_or.reduce(codes) | jnp.where(failed, int(SimCode.SOLVER_FAILED), 0)
     result = result.astype(jnp.int32)
     bad = codes != 0
