@@ -45,6 +45,7 @@ POINT = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize")
 #: Issue 10 targets (seconds of XLA compile; None = no target for that program).
 COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "jac_columns_forces": 4.0,
                    "rollout_200_grad": 10.0}
+GRAD_RATIO_TARGET = 5.0  # issue 10: the rollout gradient's run time over the forward's
 
 
 def _count_eqns(jaxpr):
@@ -157,6 +158,9 @@ def child(name, repeat=5):
         s = time.perf_counter()
         jax.block_until_ready(compiled(*args))
         best = min(best, time.perf_counter() - s)
+    extra = {}
+    if name in ("rollout_200_grad", "rollout_200_grad_fast"):
+        extra = _ratio_to_forward(compiled, args)
     cost = compiled.cost_analysis()
     if isinstance(cost, list):
         cost = cost[0] if cost else {}
@@ -172,7 +176,34 @@ def child(name, repeat=5):
         "n": npts,
         "flops_per_call": flops,
         "peak_rss_mb": _peak_rss_mb(resource),
+        **extra,
     }
+
+
+def _ratio_to_forward(grad, args, repeat=15):
+    """The gradient's run time over the forward rollout's, both compiled in this process and
+    timed alternately (best of ``repeat`` each; medians too). Two processes can land in
+    different speed phases of this machine's 2-core XLA runtime: with the default thunk
+    scheduler a 200-step rollout ran in 24 or 37 ms depending on the process (docs/performance.md),
+    so a ratio of two processes' best times can mix a fast forward with a slow gradient."""
+    import statistics
+
+    import jax
+
+    fwd, fargs, _ = _programs("rollout_200")
+    fwd = fwd.lower(*fargs).compile()
+    jax.block_until_ready(fwd(*fargs))
+    tf, tg = [], []
+    for _ in range(repeat):
+        s = time.perf_counter()
+        jax.block_until_ready(fwd(*fargs))
+        tf.append(time.perf_counter() - s)
+        s = time.perf_counter()
+        jax.block_until_ready(grad(*args))
+        tg.append(time.perf_counter() - s)
+    return {"forward_run_s": min(tf), "grad_run_s_alternating": min(tg),
+            "ratio_to_forward": min(tg) / min(tf),
+            "ratio_to_forward_median": statistics.median(tg) / statistics.median(tf)}
 
 
 def _peak_rss_mb(resource):
@@ -311,15 +342,21 @@ def run(quick: bool = False, programs=None):
         tgt = COMPILE_TARGETS.get(name)
         row["target"] = None if tgt is None else f"compile <= {tgt} s"
         row["meets_target"] = None if tgt is None else bool(row["compile_s"] <= tgt)
+        if name == "rollout_200_grad":  # issue 10: compile <= 10 s and run <= 5x the forward
+            row["target"] += f", run <= {GRAD_RATIO_TARGET}x the forward (same process)"
+            row["meets_target"] = bool(row["meets_target"]
+                                       and row["ratio_to_forward"] <= GRAD_RATIO_TARGET)
         row["load_avg_1min"] = os.getloadavg()[0]
         row["xla_flags"] = "jaxhsv default (jaxhsv._xla.FLAGS)"
         row["compiler_options"] = ("point program: jaxhsv._xla.POINT_OPTIONS" if name in POINT
                                    else "XLA default")
         rows.append(row)
+        ratio = (f"  {row['ratio_to_forward']:.2f}x the forward ({row['forward_run_s'] * 1e3:.1f} ms,"
+                 f" same process)" if "ratio_to_forward" in row else "")
         print(f"  {name:18s} eqns {row['jaxpr_eqns']:6d}  hlo {row['stablehlo_lines']:6d}  "
               f"trace {row['trace_s']:.2f}  lower {row['lower_s']:.2f}  "
               f"compile {row['compile_s']:.2f} s  run {row['run_s'] * 1e3:.3f} ms  "
-              f"rss {row['peak_rss_mb']:.0f} MB", flush=True)
+              f"rss {row['peak_rss_mb']:.0f} MB{ratio}", flush=True)
     if not quick and not programs:
         rows += run_end_to_end()
     return rows
