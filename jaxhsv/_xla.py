@@ -124,8 +124,8 @@ def fast_compile_options() -> dict:
     ``jax.jit(f, compiler_options=jaxhsv.fast_compile_options())`` compiles ``f`` with LLVM O0 on
     CPU: worth it for a program that is compiled once and run a few times. Measured on the
     2-core machine (docs/performance.md): the gradient of a 200-step FPM rollout compiles in
-    12.0 s instead of 16.9 s and runs in 381 ms instead of 215 ms; a vmapped chunk of 4,096 force
-    evaluations runs 3x slower, so keep the default for bulk work.
+    4.1 s instead of 5.9 s and runs in 177 ms instead of 101 ms (2026-12-18); a vmapped chunk of
+    4,096 force evaluations runs 3x slower, so keep the default for bulk work.
     """
     return point_options() or {}
 

@@ -282,8 +282,10 @@ def _step_scan(term, solver, model, x0, t_final, n_steps, n_save):
     again before differentiating it. Under the scan, reverse mode stores each stage's input
     (the model evaluation is rematerialised from it: `_eom_xdot`) and runs no step twice: on
     the gradient of a 200-step FPM rollout, 150 -> 105 ms, 4.3x the forward instead of 5.9x,
-    compile 8.3 -> 6.4 s (issue 10, docs/performance.md). The scan is differentiable in forward
-    mode too (``jax.jacfwd`` needs no ``diffrax.ForwardMode()`` here).
+    compile 8.3 -> 6.4 s (back to back, issue 10, docs/performance.md). Forward mode
+    (``jax.jacfwd``) still needs ``adjoint=diffrax.ForwardMode()``, which selects diffeqsolve:
+    the default Tsit5's stage loop is a custom-VJP loop, which JAX cannot differentiate in
+    forward mode (``Tsit5(scan_kind="bounded")`` can be, at ~8 % on the gradient).
 
     Returns:
         (states at the saved times (n_save, n_x), True if any step reported a failure).
