@@ -257,6 +257,8 @@ def test_fixed_step_rollout_takes_diffrax_steps(parker_trim, dtype):
     assert between.xs.shape == (8, 5) and int(between.result) == 0
     np.testing.assert_allclose(np.asarray(between.xs[-1], float), np.asarray(got.xs[-1], float),
                                rtol=1e-12 if dtype == jnp.float64 else 1e-5)
+    short = simulate(m, x0, 0.5, inputs=u, dt=0.01, max_steps=10)  # a budget below 50 steps
+    assert int(short.result) & int(SimCode.SOLVER_FAILED) and int(short.solver_result) == 1
 
 def test_feedback_as_partial_reuses_the_rollout_program_and_lambdas_do_not(count_traces):
     """simulate's docstring: a callable is keyed by identity, so a new lambda per call compiles

@@ -189,7 +189,7 @@ def simulate(
         envelope = Envelope()
     if solver is None:
         solver = diffrax.Tsit5()
-    if adjoint is None and not _on_step_grid(adaptive, n_steps, n_save):
+    if adjoint is None and not _on_step_grid(adaptive, n_steps, n_save, max_steps):
         # Fixed steps with saved points between steps: diffrax, checkpointing every step
         # (memory n_steps x state) so reverse mode recomputes one step at a time; adaptive:
         # diffrax's default treeverse schedule. (Otherwise adjoint=None selects the scan.)
@@ -268,9 +268,12 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
     return _assess(model, ts, sol.ys, control, envelope, sol.result != diffrax.RESULTS.successful)
 
 
-def _on_step_grid(adaptive, n_steps, n_save):
-    """True when a rollout runs as `_step_scan`: fixed steps and every saved time on a step."""
-    return (not adaptive) and n_save >= 2 and n_steps % (n_save - 1) == 0
+def _on_step_grid(adaptive, n_steps, n_save, max_steps=None):
+    """True when a rollout runs as `_step_scan`: fixed steps, every saved time on a step and
+    a step budget (if any) that covers them all (a smaller one is diffeqsolve's failure to
+    report: ``SimCode.SOLVER_FAILED``)."""
+    return ((not adaptive) and n_save >= 2 and n_steps % (n_save - 1) == 0
+            and (max_steps is None or max_steps >= n_steps))
 
 
 def _step_scan(term, solver, model, x0, t_final, n_steps, n_save):
