@@ -14,7 +14,8 @@ rollouts (optax), on the flexible physics-based model by default:
    of the first step swing delta_e by tens of degrees and leave the model's valid region.
    A rollout that leaves it anyway (NaN state, invalid regime) is an error, not a number.
 4. Tune K by Adam on that cost, K = K_lqr * (1 + theta) elementwise (theta = 0 initially, so
-   the step sizes are relative), gradients by reverse mode through diffrax.
+   the step sizes are relative), gradients by reverse mode through the rollouts (a lax.scan over
+   diffrax's Tsit5 steps: jaxhsv.dynamics.simulate).
 5. Evaluate both gains on a held-out batch of initial states (another seed) that the tuning
    never saw, so the reported improvement is not just the training cost going down.
 """
