@@ -19,9 +19,9 @@ no tie-splitting of the max. The boundary writes and reads its values twice (the
 so it pays where a chain would otherwise be recomputed in many kernels, not for its own sake.
 
 The boundary is unconditional: it pays in programs for one flight condition as much as under
-``vmap``. There the per-node work (the aftbody's mode table at its 16 plume-graded nodes, the
-nodes' mode sums) and every value read by several kernels (the regime mask that NaN-fills each
-output) were recomputed in each consumer too: the optimised HLO of one EOM evaluation held
+``vmap``. There the per-node work (the aftbody's mode table at its 16 plume-graded nodes) and
+values read by several kernels (the regime mask that NaN-fills each output) were recomputed in
+each consumer too: the optimised HLO of one EOM evaluation held
 11,393 fused instructions for 3,189 traced equations, its JVP 37,992. With the boundaries
 (2026-12-18, 2-core machine, a 1,000-evaluation scan, back to back): the EOM 31 -> 19 us an
 evaluation, its JVP 105 -> 54 us, its VJP 140 -> 81 us, and the gradient of a 200-step rollout

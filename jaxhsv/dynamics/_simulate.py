@@ -327,9 +327,10 @@ def _eom_kernel(model, x, u):
 
 # Reverse mode recomputes each stage's model evaluation from its inputs instead of storing its
 # linearisation: that is ~790 residual arrays a stage, each written to and read from the stage
-# loop's stacks by its own small kernel. Measured on the gradient of a 200-step rollout
-# (benchmarks.bench_compile, 2-core machine, back to back): trace 9.8 -> 7.0 s, compile
-# 8.5 -> 8.0 s, run 157 -> 149 ms; forward programs are unchanged (issue 10).
+# loop's stacks by its own small kernel. Measured on the gradient of a 200-step rollout through
+# diffeqsolve, before `_step_scan` existed (benchmarks.bench_compile, 2-core machine, back to
+# back): trace 9.8 -> 7.0 s, compile 8.5 -> 8.0 s, run 157 -> 149 ms; forward programs are
+# unchanged (issue 10). `_step_scan` relies on it: its residuals are the stage inputs.
 _eom_xdot = eqx.filter_checkpoint(lambda model, x, u: _eom_kernel(model, x, u)[0])
 
 

@@ -155,7 +155,7 @@ def _aft_loads(af: Aftbody, p_e, T_e, M_e, p_inf, dtau2, eta_dot, Q, x_cg, opts,
     xi = af.xi0 + s_h
     offset = af.z0 - s_h * af.tan_a  # zeta - z_cg (= body z) of the nodes
     x = x_cg - xi
-    phi, dphi = af.table(xi)  # stored once under vmap, shared by G and the piston terms
+    phi, dphi = af.table(xi)  # stored once, shared by G and the piston terms
     G = _weights(W, x, offset, offset, phi, dphi)
     p = chavez_schmidt_pressure(s_h, p_e, p_inf, af.L_a)
     _, _, _, N_r = resolve((p - p_inf) @ G, -nrm)
