@@ -7,6 +7,11 @@ count per point and the achieved fraction of this machine's measured peak (a lar
 matmul timed in the same run). Target (issue 4): >= 1e5 points/s in f64 on 2 cores, compile
 <= 10 s; each row carries ``meets_target`` (f32 rows: the compile part only). Issue 10 asks for
 >= 3e5 points/s and <= 20 kFLOP per point (f64); ``issue10_met`` says whether both hold.
+
+Two ways to batch, both timed: ``fpm_<dtype>_n<N>`` is one ``jit(vmap(forces))`` program over
+10^5-point arrays (the 10^6 batch as ten such calls), ``fpm_chunked_<dtype>_n<N>`` is
+``jit(jaxhsv.chunked_vmap(forces))`` over the whole batch (the same vmap in chunks of
+``chunked_vmap``'s default size inside one program; jaxhsv._batch explains why it is faster).
 """
 
 import time
@@ -53,6 +58,8 @@ def run(quick: bool = False):
     import jax
     import jax.numpy as jnp
 
+    from jaxhsv import chunked_vmap
+    from jaxhsv._batch import DEFAULT_CHUNK
     from jaxhsv._results import INVALID
     from jaxhsv.models.fpm import PhysicsModel
     from jaxhsv.vehicle import literature_vehicle
@@ -119,6 +126,30 @@ def run(quick: bool = False):
                        "peak_matmul_flops_per_s": peak,
                        "fraction_of_peak": fpp * n / t / peak,
                        "valid_in_first_chunk": valid, "issue10_met": issue10}))
+            # the same batch through chunked_vmap: one program for the whole batch
+            t0 = time.perf_counter()
+            comp_c = jax.jit(chunked_vmap(one, (None, 0))).lower(mdl, xs).compile()
+            cc_s = time.perf_counter() - t0
+            _harness.block(comp_c(mdl, xs))
+            tc = _harness.time_call(lambda comp_c=comp_c, xs=xs, mdl=mdl: comp_c(mdl, xs),
+                                    repeat=repeat)
+            ref = comp(mdl, xs[:nb])[0]
+            got = comp_c(mdl, xs)[0][:nb]
+            scale = np.nanmax(np.abs(np.asarray(ref)), axis=0)
+            diff = float(np.nanmax(np.abs(np.asarray(got) - np.asarray(ref)) / scale))
+            issue10 = bool(dtype == np.float64 and n / tc >= 3e5 and fpp <= 2e4)
+            rows.append(_harness.record(
+                f"fpm_chunked_{np.dtype(dtype).name}_n{n}", n=n, run_s=tc, compile_s=cc_s,
+                baseline_name=f"one jit(vmap) per {nb} points (the row above, same run)",
+                baseline_s=t, target=">=3e5 pts/s f64 (issue 10)" if dtype == np.float64
+                else "compile<=10 s", meets_target=issue10 if dtype == np.float64
+                else cc_s <= 10.0,
+                extra={"dtype": np.dtype(dtype).name, "chunk_size": DEFAULT_CHUNK,
+                       "flops_per_point": fpp, "achieved_flops_per_s": fpp * n / tc,
+                       "peak_matmul_flops_per_s": peak,
+                       "fraction_of_peak": fpp * n / tc / peak,
+                       "max_diff_to_vmap_over_column_scale": diff,
+                       "issue10_met": issue10}))
     return rows
 
 

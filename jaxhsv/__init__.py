@@ -33,6 +33,7 @@ from . import (
     units as units,
     vehicle as vehicle,
 )
+from ._batch import chunked_vmap as chunked_vmap
 from ._results import Regime as Regime, describe as describe, is_valid as is_valid
 from ._xla import (  # noqa: E402
     compile_flags_applied as compile_flags_applied,

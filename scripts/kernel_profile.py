@@ -80,6 +80,8 @@ def main(argv=None):
     ap.add_argument("--points", type=int, default=100_000)
     ap.add_argument("--top", type=int, default=25)
     ap.add_argument("--ops", action="store_true", help="elementwise ops per point by line")
+    ap.add_argument("--chunk", type=int, default=0,
+                    help="evaluate in chunks of this many points (lax.map batch_size); 0: one vmap")
     a = ap.parse_args(argv)
 
     model = PhysicsModel(literature_vehicle())
@@ -90,7 +92,11 @@ def main(argv=None):
 
     xb = jnp.asarray(_points(a.points, np.float64))
     t0 = time.perf_counter()
-    comp = jax.jit(jax.vmap(one, in_axes=(None, 0))).lower(model, xb).compile()
+    if a.chunk:
+        fn = jax.jit(lambda m, x: jax.lax.map(lambda p: one(m, p), x, batch_size=a.chunk))
+    else:
+        fn = jax.jit(jax.vmap(one, in_axes=(None, 0)))
+    comp = fn.lower(model, xb).compile()
     print(f"compile {time.perf_counter() - t0:.2f} s")
     ca = comp.cost_analysis()
     ca = ca[0] if isinstance(ca, (list, tuple)) else ca
