@@ -207,3 +207,31 @@ def test_float32_and_vmap_loop():
         one = gas.turn(float(M[i]), float(d[i]))
         for f in FIELDS:
             np.testing.assert_allclose(getattr(vm, f)[i], getattr(one, f), rtol=1e-14)
+
+
+def test_turn_with_pair_equals_turn_of_each_face():
+    # one shock and one expansion per +-d pair (the elevator's two faces, issue 10): the same
+    # values as turn() of every face, and the same derivatives, also at d = 0 exactly, where the
+    # -d face takes the shock branch at zero deflection (beta has a kink there, as in turn())
+    from jaxhsv.gas._turn import turn_with_pair
+
+    M = jnp.asarray(7.3)
+    singles = jnp.asarray([0.05, -0.08, 0.0])
+    for d in (0.0, 0.07, -0.07, 1e-9, -1e-9, 0.9, -0.9, jnp.nan):
+        d = jnp.asarray(d)
+        got = turn_with_pair(M, singles, d[None])
+        ref = gas.turn(M, jnp.concatenate([singles, jnp.stack([d, -d])]))
+        for f in FIELDS:
+            np.testing.assert_allclose(np.asarray(getattr(got, f)), np.asarray(getattr(ref, f)),
+                                       rtol=1e-13, atol=1e-15, err_msg=f"{f} at d={d}")
+        np.testing.assert_array_equal(np.asarray(got.regime), np.asarray(ref.regime))
+        if not np.isfinite(d) or abs(float(d)) > 0.5:
+            continue
+        for f in FIELDS[:-1]:  # derivatives in d and in M of every field but beta
+            jg = jax.jacfwd(lambda d, M, f=f: getattr(turn_with_pair(M, singles, d[None]), f)[3:],
+                            argnums=(0, 1))(d, M)
+            jr = jax.jacfwd(lambda d, M, f=f: getattr(gas.turn(M, jnp.stack([d, -d])), f),
+                            argnums=(0, 1))(d, M)
+            for a, b in zip(jg, jr):
+                np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-9, atol=1e-12,
+                                           err_msg=f"d {f}/d(d, M) at d={d}")

@@ -74,16 +74,63 @@ def turn(M1, delta, gamma=1.4):
 def _turn(M1, delta, gamma):
     M1, delta, gamma = as_float(M1, delta, gamma)
     M1, delta = jnp.broadcast_arrays(M1, delta)
-    finite = jnp.isfinite(M1) & jnp.isfinite(delta) & jnp.isfinite(gamma)
+    return _turn_lanes(M1, delta, None, gamma)
+
+
+def turn_with_pair(M1, delta, delta_pair, gamma=1.4):
+    """`turn` of the faces ``delta`` (..., S) and of the pairs +-``delta_pair`` (..., P), with one
+    shock and one expansion per pair [ours, issue 10].
+
+    Of two faces turned by +d and -d (the elevator plate's two faces) one is a compression
+    through |d| and the other an expansion through |d|, so a pair needs one oblique shock and
+    one Prandtl-Meyer expansion, not two of each (under ``vmap`` both branches of `turn` are
+    evaluated for every face). Returns a `TurnResult` over (..., S + 2P) faces: ``delta``'s,
+    then (+d_0, -d_0, +d_1, -d_1, ...); values as `turn` of the same angles, and derivatives
+    too (at d = 0 the -d face takes the shock branch at zero deflection, whose derivatives are
+    the expansion's there; only ``beta``'s one-sided derivatives differ, as in `turn`).
+    ``M1`` (...,) is shared by all faces. Inside the library only: no argument checks.
+    """
+    M1, delta, delta_pair, gamma = as_float(M1, delta, delta_pair, gamma)
+    return _turn_lanes(M1[..., None], delta, delta_pair, gamma)
+
+
+def _turn_lanes(M1, delta, delta_pair, gamma):
+    S = delta.shape[-1] if delta_pair is not None else None
+    if delta_pair is not None:
+        P = delta_pair.shape[-1]
+        M1 = jnp.broadcast_to(M1, delta.shape[:-1] + (S + P,))
+        d_all = jnp.concatenate([delta, delta_pair], axis=-1)
+    else:
+        d_all = delta
+    finite = jnp.isfinite(M1) & jnp.isfinite(d_all) & jnp.isfinite(gamma)
     supersonic = M1 > 1
     Ms = double_where(finite & supersonic, M1, 2.0)
-    comp = delta > 0
-    # each branch sees a safe, in-domain angle where it is not selected (double where)
-    th_shock = double_where(finite & comp, delta, 0.0)
-    th_exp = double_where(finite & ~comp, -delta, 0.0)
+    comp = d_all > 0
+    # each branch sees a safe, in-domain angle where it is not selected (double where); a pair
+    # lane's two branches both see |d|, written so that its derivative is +1 for d > 0, -1 else
+    th_shock = double_where(finite & comp, d_all, 0.0)
+    th_exp = double_where(finite & ~comp, -d_all, 0.0)
+    if delta_pair is not None:
+        mag = jnp.where(comp[..., S:], d_all[..., S:], -d_all[..., S:])
+        mag = double_where(finite[..., S:], mag, 0.0)
+        th_shock = jnp.concatenate([th_shock[..., :S], mag], axis=-1)
+        th_exp = jnp.concatenate([th_exp[..., :S], mag], axis=-1)
     sh = _oblique_unchecked(Ms, th_shock, gamma)
     ex = _expansion_unchecked(Ms, th_exp, gamma)
     mu = jnp.arcsin(1.0 / Ms)
+    if delta_pair is not None:
+        # faces: singles, then per pair (+d: shock where d > 0; -d: shock where d <= 0)
+        def faces(a):
+            a_s, a_p = a[..., :S], a[..., S:]
+            pair = jnp.stack([a_p, a_p], axis=-1).reshape(a_p.shape[:-1] + (2 * P,))
+            return jnp.concatenate([a_s, pair], axis=-1)
+
+        sh, ex = jax.tree_util.tree_map(faces, sh), jax.tree_util.tree_map(faces, ex)
+        Ms, mu, finite, supersonic = faces(Ms), faces(mu), faces(finite), faces(supersonic)
+        cp = comp[..., S:]
+        comp = jnp.concatenate(
+            [comp[..., :S], jnp.stack([cp, ~cp], axis=-1).reshape(cp.shape[:-1] + (2 * P,))],
+            axis=-1)
 
     def pick(a, b):
         return jnp.where(comp, a, b)

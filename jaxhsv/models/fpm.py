@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _aot, _paper, gas, units
+from .. import _aot, _paper, units
 from .._fusion import materialise
 from .._jit import top_filter_jit
 from .._results import INVALID, Regime, flag
@@ -38,6 +38,7 @@ from ..aero import (
     state_from_turn,
     surface_velocity,
 )
+from ..gas._turn import turn_with_pair
 from ..vehicle import Vehicle, canonical
 from ._surfaces import Aftbody, Elevator, FlatPanels, Surfaces, _weights, build_surfaces, resolve
 from .base import AbstractModel, Forces
@@ -230,8 +231,9 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     # upper, forebody, nacelle underside, elevator lower (windward) and upper (leeward) face
     d_fb = veh.tau_1L + x.alpha + dtau1
     d_el = x.alpha + x.delta_e + dtau2
-    turns = gas.turn(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb, x.alpha + sf.eps_n,
-                                       d_el, -d_el]), gamma=gam)
+    # (the elevator's two faces, +-d_el, share one shock and one expansion: turn_with_pair)
+    turns = turn_with_pair(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb,
+                                             x.alpha + sf.eps_n]), d_el[None], gamma=gam)
     st = materialise(state_from_turn(turns, p_inf, T_inf, gam))
     regime = regime | jnp.bitwise_or.reduce(st.regime)
 
