@@ -253,3 +253,38 @@ def test_area_ratio_step_count_is_converged(monkeypatch):
     A = jnp.asarray(np.exp(rng.uniform(np.log(1.01), np.log(1e8), 600)))
     for g in (1.05, 1.4, 5 / 3):
         _assert_step_count_converged(monkeypatch, I, "_N_AREA", I._solve_area_ratio, A, g, 30)
+
+
+def test_static_gamma_inverse_pm_equals_the_converged_root(monkeypatch):
+    # the Python-float-gamma solver (fitted start + 1 Halley step, used by the FPM's turns) gives
+    # the root of 40 Halley steps from the asymptotic starts, over nu/nu_max from 1e-15 to
+    # 1 - 1e-9; its derivative is 1/(dnu/dM)
+    import jaxhsv.gas._prandtl_meyer as P
+
+    monkeypatch.setattr(P, "_PM_ITERS", 40)
+    rng = np.random.default_rng(19)
+    for g in (1.05, 1.2, 1.4, 5 / 3):
+        frac = np.concatenate([rng.uniform(0, 1, 400), 10 ** rng.uniform(-15, -1, 100),
+                               1 - 10 ** rng.uniform(-9, -1, 100), [0.5, 1e-300]])
+        nu = jnp.asarray(frac * gas.nu_max(g))
+        ref = np.asarray(jax.jit(lambda a, gg: P._inverse_pm_solve(a, gg))(nu, g))
+        got = np.asarray(jax.jit(lambda a, g=g: P._inverse_pm_static(a, g))(nu))
+        # relative 1e-14 in M, plus the problem's own conditioning near the limit,
+        # eps nu_max/(nu_max - nu) (the two solvers' roots differ by rounding there)
+        tol = 1e-14 + 8 * np.finfo(float).eps / (1 - frac)
+        err = np.abs(got - ref) / ref
+        assert np.all(err <= tol), (g, float(np.max(err / tol)))
+    # the derivative: exact inverse-function rule, against the traced solver's
+    nu = jnp.asarray([0.1, 0.5, 1.2])
+    d = jax.vmap(jax.grad(lambda a: P._inverse_pm_static(a, 1.4)))(nu)
+    d_ref = jax.vmap(jax.grad(lambda a: P._inverse_pm(a, 1.4)))(nu)
+    np.testing.assert_allclose(np.asarray(d), np.asarray(d_ref), rtol=1e-12)
+
+
+def test_static_pow_equals_power():
+    import jaxhsv.gas._prandtl_meyer as P
+
+    x = jnp.asarray(np.linspace(0.01, 5.0, 101))
+    for c in (3.5, 2.5, 0.5, 1.0, 4.0, 7.5, 0.3, 1.0 / 0.67):
+        np.testing.assert_allclose(np.asarray(P._static_pow(x, c)), np.asarray(x) ** c,
+                                   rtol=8e-16 * max(1.0, abs(c) * 4))

@@ -3,6 +3,7 @@
 NACA Report 1135, eq. 171 (nu(M)); the inverse is Halley's method from asymptotic starts, with exact derivatives by the implicit function theorem.
 """
 
+import functools
 import math
 
 import equinox as eqx
@@ -141,20 +142,113 @@ def _inverse_pm_solve(nu, gamma):
     s0 = jnp.where(nus < 0.5 * numax, s_small, s_big)
     x = jnp.log(jnp.maximum(s0, tiny))
 
-    def body(_, x):
-        s = jnp.exp(x)
-        s2 = s * s
-        f = _nu_of_s(s, gamma) - nus
-        # dnu/ds = s^2 (1 - 1/k)/((1 + s^2/k)(1 + s^2)); dnu/dx = s dnu/ds
-        dfdx = s2 * s * (1.0 - 1.0 / k) / ((1.0 + s2 / k) * (1.0 + s2))
-        r = f / jnp.maximum(dfdx, tiny)
-        curv = 3.0 - 2.0 * s2 / (k + s2) - 2.0 * s2 / (1.0 + s2)  # f''/f'
-        step = r / jnp.maximum(1.0 - 0.5 * r * curv, 0.5)
-        return x - jnp.clip(step, -2.0, 2.0)
-
-    x = jax.lax.fori_loop(0, _PM_ITERS, body, x)
+    x = jax.lax.fori_loop(0, _PM_ITERS, lambda _, x: _halley_step(x, nus, gamma, k, tiny), x)
     s = jnp.exp(x)
     return jnp.sqrt(1.0 + s * s)
+
+
+def _halley_step(x, nus, gamma, k, tiny):
+    """One Halley step of `_inverse_pm_solve` on x = log s (see there)."""
+    s = jnp.exp(x)
+    s2 = s * s
+    f = _nu_of_s(s, gamma) - nus
+    # dnu/ds = s^2 (1 - 1/k)/((1 + s^2/k)(1 + s^2)); dnu/dx = s dnu/ds
+    dfdx = s2 * s * (1.0 - 1.0 / k) / ((1.0 + s2 / k) * (1.0 + s2))
+    r = f / jnp.maximum(dfdx, tiny)
+    curv = 3.0 - 2.0 * s2 / (k + s2) - 2.0 * s2 / (1.0 + s2)  # f''/f'
+    step = r / jnp.maximum(1.0 - 0.5 * r * curv, 0.5)
+    return x - jnp.clip(step, -2.0, 2.0)
+
+
+_PM_START_DEG = 8  # degree of the fitted start of the static-gamma inverse [ours]: 2.2e-5 in log s
+# at most for gamma in [1.05, 1.67] (measured on 20,001 points, nu/nu_max from 1e-18 to 1 - 1e-9)
+_PM_STATIC_ITERS = 1  # Halley steps after it: the error goes ~e^3 a step, 2e-5 -> ~1e-14; measured
+# against 40 steps from the asymptotic starts: within 2.7e-14 of M for nu < 0.99 nu_max with 1 or
+# 2 steps alike (rounding), gamma 1.05-5/3 (tests/test_gas_expansion.py)
+
+
+@functools.lru_cache(maxsize=32)
+def _pm_start_coeffs(g: float):
+    """Power-series coefficients c_j (in t = 2y - 1, y = (nu/nu_max)^(1/3)) of a Chebyshev fit of
+    G(y) = log s - log y + log(1 - y^3), s = sqrt(M^2 - 1) at nu(M) = nu_max y^3 [ours].
+
+    G is analytic on [0, 1]: near nu = 0, s = (nu/c)^(1/3) times a series in nu^(2/3) = y^2
+    (nu = c s^3 + O(s^5)); near nu_max, 1/s is an odd series in nu_max - nu = nu_max (1 - y^3)
+    (nu_max - nu = (k - 1)/s - O(1/s^3)). So a degree-8 polynomial starts Halley's method at
+    2.2e-5 of log s everywhere (the two asymptotic starts of `_inverse_pm_solve` are up to ~0.3
+    off near nu_max/2). The fit's own data come from 60 safeguarded Newton steps in NumPy.
+    """
+    import numpy as np
+
+    k = (g + 1.0) / (g - 1.0)
+    rk = math.sqrt(k)
+    numax = 0.5 * math.pi * (rk - 1.0)
+    K = 200
+    y = 0.5 * (1.0 + np.cos(np.pi * (np.arange(K) + 0.5) / K))
+    nu = numax * y**3
+    x = np.where(nu < 0.5 * numax, np.log((3.0 * nu * k / (k - 1.0)) ** (1.0 / 3.0)),
+                 np.log((k - 1.0) / (numax - nu)))
+    for _ in range(60):
+        s = np.exp(x)
+        f = rk * np.arctan(s / rk) - np.arctan(s) - nu
+        d = s**3 * (1.0 - 1.0 / k) / ((1.0 + s * s / k) * (1.0 + s * s))
+        x = x - np.clip(f / d, -2.0, 2.0)
+    G = x - np.log(y) + np.log1p(-y**3)
+    cheb = np.polynomial.chebyshev.chebfit(2.0 * y - 1.0, G, _PM_START_DEG)
+    return tuple(float(c) for c in np.polynomial.chebyshev.cheb2poly(cheb))
+
+
+def _inverse_pm_solve_static(nu, g: float):
+    """`_inverse_pm_solve` for a Python-float gamma: the fitted start of `_pm_start_coeffs`,
+    then `_PM_STATIC_ITERS` Halley step(s) instead of `_PM_ITERS` from the asymptotes [ours,
+    issue 10]. Agrees with the traced-gamma solver to rounding (tests/test_gas_expansion.py)."""
+    k = (g + 1.0) / (g - 1.0)
+    numax = 0.5 * math.pi * (math.sqrt(k) - 1.0)
+    tiny = jnp.finfo(nu.dtype).tiny
+    nus = jnp.clip(nu, tiny, numax * (1.0 - jnp.finfo(nu.dtype).eps))
+    w = nus / numax
+    lw3 = jnp.log(w) / 3.0  # log y
+    t = 2.0 * jnp.exp(lw3) - 1.0
+    c = _pm_start_coeffs(g)
+    G = jnp.full_like(t, c[-1])
+    for cj in c[-2::-1]:
+        G = cj + t * G
+    x = G + lw3 - jnp.log1p(-w)
+    for _ in range(_PM_STATIC_ITERS):
+        x = _halley_step(x, nus, g, k, tiny)
+    s = jnp.exp(x)
+    return jnp.sqrt(1.0 + s * s)
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(1,))
+def _inverse_pm_static(nu, g):
+    return _inverse_pm_solve_static(jax.lax.stop_gradient(nu), g)
+
+
+@_inverse_pm_static.defjvp
+def _inverse_pm_static_jvp(g, primals, tangents):
+    (nu,), (dnu,) = primals, tangents
+    M = _inverse_pm_static(nu, g)
+    s2 = jnp.maximum(M * M - 1.0, 0.0)
+    dnu_dM = jnp.sqrt(s2) / (M * (1.0 + 0.5 * (g - 1.0) * M * M))  # as in _pm_jvp
+    return M, dnu / dnu_dM
+
+
+def _static_pow(x, c: float):
+    """x**c for x > 0 and a Python-float exponent: x^(n/2) by products and one sqrt when 2c is a
+    small integer (T^3.5 and T^2.5 for gamma = 1.4), else exp(c log x) (issue 10)."""
+    n = round(2.0 * c)
+    if abs(2.0 * c - n) < 1e-12 and 0 < n <= 16:
+        r = jnp.sqrt(x) if n % 2 else None
+        base = x
+        for bit in range(n // 2 + 1):  # x^(n//2) by squaring
+            if (n // 2) >> bit & 1:
+                r = base if r is None else r * base
+            if (n // 2) >> (bit + 1) == 0:
+                break
+            base = base * base
+        return r
+    return jnp.exp(c * jnp.log(x))
 
 
 @jax.custom_jvp
@@ -211,8 +305,10 @@ def inverse_prandtl_meyer(nu, gamma=1.4):
     return _inverse_pm_free(nu, gamma)
 
 
-@top_jit
-def _expansion_unchecked(M1, dtheta, gamma):
+@top_jit(static_argnames=("static_gamma",))
+def _expansion_unchecked(M1, dtheta, gamma, static_gamma=None):
+    # static_gamma: the same gamma as a Python float, when the caller has it (the FPM's turns):
+    # then the inverse starts from a fitted guess and the powers are products (issue 10)
     M1, dtheta, gamma = as_float(M1, dtheta, gamma)
     M1, dtheta = jnp.broadcast_arrays(M1, dtheta)
     finite = jnp.isfinite(M1) & jnp.isfinite(dtheta) & jnp.isfinite(gamma)
@@ -223,12 +319,20 @@ def _expansion_unchecked(M1, dtheta, gamma):
     in_range = (dtheta >= 0) & (nu2 < numax)
     valid = finite & supersonic & in_range
     nu2s = double_where(valid, nu2, _pm(Ms, gamma))
-    M2 = _inverse_pm(nu2s, gamma)
+    if static_gamma is None:
+        M2 = _inverse_pm(nu2s, gamma)
+    else:
+        M2 = _inverse_pm_static(nu2s, float(static_gamma))
     gm1 = gamma - 1.0
     # T2/T1 = (1 + (gamma-1)/2 M1^2)/(1 + (gamma-1)/2 M2^2); p and rho by isentropic powers
     T = (1.0 + 0.5 * gm1 * Ms * Ms) / (1.0 + 0.5 * gm1 * M2 * M2)
-    p = T ** (gamma / gm1)
-    rho = T ** (1.0 / gm1)
+    if static_gamma is None:
+        p = T ** (gamma / gm1)
+        rho = T ** (1.0 / gm1)
+    else:
+        g = float(static_gamma)
+        p = _static_pow(T, g / (g - 1.0))
+        rho = _static_pow(T, 1.0 / (g - 1.0))
     regime = regime_or(
         (~finite, Regime.NONFINITE_INPUT),
         (finite & ~supersonic, Regime.SUBSONIC),

@@ -88,13 +88,16 @@ def turn_with_pair(M1, delta, delta_pair, gamma=1.4):
     then (+d_0, -d_0, +d_1, -d_1, ...); values as `turn` of the same angles, and derivatives
     too (at d = 0 the -d face takes the shock branch at zero deflection, whose derivatives are
     the expansion's there; only ``beta``'s one-sided derivatives differ, as in `turn`).
-    ``M1`` (...,) is shared by all faces. Inside the library only: no argument checks.
+    ``M1`` (...,) is shared by all faces. A Python-float ``gamma`` lets the expansions use the
+    static-gamma inverse Prandtl-Meyer solver (`_prandtl_meyer._inverse_pm_static`). Inside the
+    library only: no argument checks.
     """
+    static = float(gamma) if isinstance(gamma, (int, float)) else None
     M1, delta, delta_pair, gamma = as_float(M1, delta, delta_pair, gamma)
-    return _turn_lanes(M1[..., None], delta, delta_pair, gamma)
+    return _turn_lanes(M1[..., None], delta, delta_pair, gamma, static)
 
 
-def _turn_lanes(M1, delta, delta_pair, gamma):
+def _turn_lanes(M1, delta, delta_pair, gamma, static_gamma=None):
     S = delta.shape[-1] if delta_pair is not None else None
     if delta_pair is not None:
         P = delta_pair.shape[-1]
@@ -116,7 +119,7 @@ def _turn_lanes(M1, delta, delta_pair, gamma):
         th_shock = jnp.concatenate([th_shock[..., :S], mag], axis=-1)
         th_exp = jnp.concatenate([th_exp[..., :S], mag], axis=-1)
     sh = _oblique_unchecked(Ms, th_shock, gamma)
-    ex = _expansion_unchecked(Ms, th_exp, gamma)
+    ex = _expansion_unchecked(Ms, th_exp, gamma, static_gamma=static_gamma)
     mu = jnp.arcsin(1.0 / Ms)
     if delta_pair is not None:
         # faces: singles, then per pair (+d: shock where d > 0; -d: shock where d <= 0)
