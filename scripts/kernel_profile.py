@@ -81,7 +81,8 @@ def main(argv=None):
     ap.add_argument("--top", type=int, default=25)
     ap.add_argument("--ops", action="store_true", help="elementwise ops per point by line")
     ap.add_argument("--chunk", type=int, default=0,
-                    help="evaluate in chunks of this many points (lax.map batch_size); 0: one vmap")
+                    help="evaluate by jaxhsv.chunked_vmap in chunks of about this many points; "
+                    "0: one vmap")
     a = ap.parse_args(argv)
 
     model = PhysicsModel(literature_vehicle())
@@ -93,7 +94,9 @@ def main(argv=None):
     xb = jnp.asarray(_points(a.points, np.float64))
     t0 = time.perf_counter()
     if a.chunk:
-        fn = jax.jit(lambda m, x: jax.lax.map(lambda p: one(m, p), x, batch_size=a.chunk))
+        from jaxhsv import chunked_vmap
+
+        fn = jax.jit(chunked_vmap(one, (None, 0), a.chunk))
     else:
         fn = jax.jit(jax.vmap(one, in_axes=(None, 0)))
     comp = fn.lower(model, xb).compile()

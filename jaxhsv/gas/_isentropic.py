@@ -73,13 +73,14 @@ def isentropic(M, gamma=1.4):
     return _isentropic(M, gamma)
 
 
-_N_AREA = 8  # Newton steps of the area-ratio inverse [ours]: from the start below, 6 steps agree
-# with 25 to 2e-15 (relative) for A/A* in [1.01, 1e8] and gamma in [1.05, 1.67]; nearer A/A* = 1
-# the problem itself is conditioned as eps/(M - 1) (checked by tests/test_gas_api.py).
+_N_AREA = 4  # Halley steps of the area-ratio inverse [ours]: from the start below, 4 steps agree
+# with 40 Newton steps to 2.7e-15 (relative) for A/A* in [1.01, 1e8] and gamma in [1.05, 1.67]
+# (measured; Newton needed 6, and 8 were used before issue 10); nearer A/A* = 1 the problem
+# itself is conditioned as eps/(M - 1) (checked by tests/test_gas_api.py).
 
 
 def _solve_area_ratio(A, gamma):
-    """Supersonic root of A/A*(M) = A by Newton on g(x) = log(A/A*) with x = log M [ours].
+    """Supersonic root of A/A*(M) = A by Halley's method on g(x) = log(A/A*), x = log M [ours].
 
     g is convex and increasing for x > 0 (its second derivative is (gamma+1) M^2/(1+b M^2)^2,
     b = (gamma-1)/2), so every Newton step lands at or above the root and the iterates then
@@ -88,7 +89,9 @@ def _solve_area_ratio(A, gamma):
     curvature decreases) and x_big from the large-M asymptote A ~ ((gamma-1)/(gamma+1))^k M^(2k-1),
     k = (gamma+1)/(2(gamma-1)) (an upper bound). In closed form, with e = expm1(2x) = M^2 - 1,
     g = k log1p(b e/(1 + b)) - x and g' = e/(1 + b + b e) (both free of cancellation at M = 1,
-    where g = g' = 0): one expm1 and one log1p per step.
+    where g = g' = 0): one expm1 and one log1p per step. Halley's step (x -= r/(1 - r g''/(2 g')),
+    r = (g - log A)/g', denominator kept >= 1/2) uses g'' in closed form, so it costs no more
+    transcendentals than Newton's and converges cubically: 4 steps where Newton needed 6.
     """
     gm1 = gamma - 1.0
     gp1 = gamma + 1.0
@@ -103,8 +106,13 @@ def _solve_area_ratio(A, gamma):
     def body(_, x):
         e = jnp.expm1(2.0 * x)
         g = k * jnp.log1p(b * e / (1.0 + b)) - x
-        dg = e / (1.0 + b + b * e)
-        return jnp.maximum(x - (g - target) / jnp.maximum(dg, tiny), 0.0)
+        den = 1.0 + b + b * e
+        dg = e / den
+        # Halley: g'' = 2 (e + 1)(1 + b)/den^2 in closed form, so g''/g' = 2 (e + 1)(1 + b)/(e den)
+        r = (g - target) / jnp.maximum(dg, tiny)
+        curv = 2.0 * (e + 1.0) * (1.0 + b) / jnp.maximum(e * den, tiny)
+        step = r / jnp.maximum(1.0 - 0.5 * r * curv, 0.5)
+        return jnp.maximum(x - step, 0.0)
 
     return jnp.exp(jax.lax.fori_loop(0, _N_AREA, body, x0))
 
@@ -115,7 +123,7 @@ _mach_from_area_ratio = implicit_inverse(_area_ratio, _solve_area_ratio)
 def mach_from_area_ratio(A_Astar, gamma=1.4):
     """Supersonic Mach number with a given area ratio A/A* (inverse of NACA 1135 eq. 80).
 
-    Solved by a fixed number of Newton steps on log(A/A*) versus log M inside ``lax``; the
+    Solved by a fixed number of Halley steps on log(A/A*) versus log M inside ``lax``; the
     derivative is exact (implicit function theorem, ``jax.custom_jvp``).
 
     Args:
