@@ -43,8 +43,8 @@ def _store_one(x):
     else:
         low = -jnp.inf if jnp.issubdtype(x.dtype, jnp.floating) else jnp.iinfo(x.dtype).min
         red = lax.reduce_max
-    pair = lax.pad(x[..., None], jnp.asarray(low, x.dtype), [(0, 0, 0)] * x.ndim + [(0, 1, 0)])
-    return red(pair, axes=(x.ndim,))
+    pair = lax.pad(x[None], jnp.asarray(low, x.dtype), [(0, 1, 0)] + [(0, 0, 0)] * x.ndim)
+    return red(pair, axes=(0,))
 
 
 @jax.custom_jvp
