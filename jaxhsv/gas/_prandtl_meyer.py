@@ -363,4 +363,5 @@ def expansion(M1, dtheta, gamma=1.4):
         NACA Report 1135, eqs. 43-45 and 171; Anderson, *Modern Compressible Flow*, sec. 4.14.
     """
     check_gamma(gamma)
-    return _expansion_unchecked(M1, dtheta, gamma)
+    static = float(gamma) if isinstance(gamma, (int, float)) else None
+    return _expansion_unchecked(M1, dtheta, gamma, static_gamma=static)

@@ -67,14 +67,17 @@ def turn(M1, delta, gamma=1.4):
         Cp = 2 delta/sqrt(M^2 - 1) (Anderson, *Modern Compressible Flow*, sec. 9.7).
     """
     check_gamma(gamma)
-    return _turn(M1, delta, gamma)
+    static = float(gamma) if isinstance(gamma, (int, float)) else None
+    return _turn(M1, delta, gamma, static_gamma=static)
 
 
-@top_jit
-def _turn(M1, delta, gamma):
+@top_jit(static_argnames=("static_gamma",))
+def _turn(M1, delta, gamma, static_gamma=None):
+    # static_gamma: gamma as a Python float when the caller gave one (the static-gamma
+    # Prandtl-Meyer solver of _prandtl_meyer; one compiled program per value)
     M1, delta, gamma = as_float(M1, delta, gamma)
     M1, delta = jnp.broadcast_arrays(M1, delta)
-    return _turn_lanes(M1, delta, None, gamma)
+    return _turn_lanes(M1, delta, None, gamma, static_gamma)
 
 
 def turn_with_pair(M1, delta, delta_pair, gamma=1.4):
