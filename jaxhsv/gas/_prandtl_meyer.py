@@ -235,20 +235,20 @@ def _inverse_pm_static_jvp(g, primals, tangents):
 
 
 def _static_pow(x, c: float):
-    """x**c for x > 0 and a Python-float exponent: x^(n/2) by products and one sqrt when 2c is a
-    small integer (T^3.5 and T^2.5 for gamma = 1.4), else exp(c log x) (issue 10)."""
+    """x**c for x > 0 and a Python-float exponent: x^(n/2) by squarings and one sqrt when 2c is a
+    small integer n (T^3.5 and T^2.5 for gamma = 1.4), else exp(c log x) (issue 10)."""
     n = round(2.0 * c)
-    if abs(2.0 * c - n) < 1e-12 and 0 < n <= 16:
-        r = jnp.sqrt(x) if n % 2 else None
-        base = x
-        for bit in range(n // 2 + 1):  # x^(n//2) by squaring
-            if (n // 2) >> bit & 1:
-                r = base if r is None else r * base
-            if (n // 2) >> (bit + 1) == 0:
-                break
+    if abs(2.0 * c - n) >= 1e-12 or not 0 < n <= 16:
+        return jnp.exp(c * jnp.log(x))
+    out = jnp.sqrt(x) if n % 2 else None
+    m, base = n // 2, x
+    while m:  # x^(n // 2) by binary powering
+        if m & 1:
+            out = base if out is None else out * base
+        m >>= 1
+        if m:
             base = base * base
-        return r
-    return jnp.exp(c * jnp.log(x))
+    return out
 
 
 @jax.custom_jvp

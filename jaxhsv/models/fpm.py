@@ -15,6 +15,9 @@ p_inf (ours, docs/model.md).
 
 from __future__ import annotations
 
+import functools
+import operator
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -70,21 +73,11 @@ def _mode_sum(phi, q):
     return sum(phi[..., i] * q[i] for i in range(q.shape[-1]))
 
 
-def _sum0(a):
-    """Sum over the (short) leading axis, written out: a reduction this small is a kernel of its
-    own in XLA:CPU (a YNNPACK reduce), a sum of slices fuses with its neighbours (issue 10)."""
-    out = a[0]
-    for i in range(1, a.shape[0]):
-        out = out + a[i]
-    return out
-
-
-def _or0(a):
-    """`_sum0` for a bitwise or (booleans or int flags)."""
-    out = a[0]
-    for i in range(1, a.shape[0]):
-        out = out | a[i]
-    return out
+def _fold0(a, op=operator.add):
+    """``op``-reduction over the (short) leading axis, written out: a reduction this small is a
+    kernel of its own in XLA:CPU (a YNNPACK reduce), a chain of slices fuses with its neighbours
+    (issue 10). ``op=operator.or_`` for flags."""
+    return functools.reduce(op, [a[i] for i in range(a.shape[0])])
 
 
 def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
@@ -94,10 +87,10 @@ def _table1_flag(V, alpha, delta_e, phi, eta, eta_dot):
         | (alpha < t["alpha"][0]) | (alpha > t["alpha"][1])
         | (delta_e < t["delta_e"][0]) | (delta_e > t["delta_e"][1])
         | (phi < t["phi"][0]) | (phi > t["phi"][1])
-        | _or0(eta < jnp.asarray(t["eta"][0], eta.dtype))
-        | _or0(eta > jnp.asarray(t["eta"][1], eta.dtype))
-        | _or0(eta_dot < jnp.asarray(t["eta_dot"][0], eta.dtype))
-        | _or0(eta_dot > jnp.asarray(t["eta_dot"][1], eta.dtype))
+        | _fold0(eta < jnp.asarray(t["eta"][0], eta.dtype), operator.or_)
+        | _fold0(eta > jnp.asarray(t["eta"][1], eta.dtype), operator.or_)
+        | _fold0(eta_dot < jnp.asarray(t["eta_dot"][0], eta.dtype), operator.or_)
+        | _fold0(eta_dot > jnp.asarray(t["eta_dot"][1], eta.dtype), operator.or_)
     )
     return jnp.where(out, jnp.int32(Regime.OUT_OF_TABLE1_RANGE), jnp.int32(0))
 
@@ -122,8 +115,9 @@ def _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     V, h, alpha, Q, delta_e, phi = (jnp.asarray(x, dtype) for x in (V, h, alpha, Q, delta_e, phi))
     eta = jnp.asarray(eta, dtype)
     eta_dot = jnp.asarray(eta_dot, dtype)
-    finite = ~(_or0(~jnp.isfinite(jnp.stack([V, h, alpha, Q, delta_e, phi])))
-               | _or0(~jnp.isfinite(eta)) | _or0(~jnp.isfinite(eta_dot)))
+    finite = ~(_fold0(~jnp.isfinite(jnp.stack([V, h, alpha, Q, delta_e, phi])), operator.or_)
+               | _fold0(~jnp.isfinite(eta), operator.or_)
+               | _fold0(~jnp.isfinite(eta_dot), operator.or_))
     regime = flag(~finite, Regime.NONFINITE_INPUT)
     nominal = (8000.0, 85000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5)
     x = _Inputs(*(double_where(finite, v, s) for v, s in
@@ -241,8 +235,8 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     qbar = 0.5 * atm.rho * x.V * x.V
 
     # --- flexible rotations (eqs. 6-7, 28) ----------------------------------------------------
-    dtau1 = _sum0(sf.Phi1 * x.eta)
-    dtau2 = _sum0(sf.Phi2 * x.eta)
+    dtau1 = _fold0(sf.Phi1 * x.eta)
+    dtau2 = _fold0(sf.Phi2 * x.eta)
 
     # --- steady inviscid states: one vectorised turn for every flat face ----------------------
     # upper, forebody, nacelle underside, elevator lower (windward) and upper (leeward) face
@@ -252,7 +246,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     turns = turn_with_pair(M_inf, jnp.stack([veh.tau_1U - x.alpha - dtau1, d_fb,
                                              x.alpha + sf.eps_n]), d_el[None], gamma=gam)
     st = materialise(state_from_turn(turns, p_inf, T_inf, gam))
-    regime = regime | _or0(st.regime)
+    regime = regime | _fold0(st.regime, operator.or_)
 
     # --- engine (paper section 2.3, SPEC 7); the bow shock is the forebody panel's turn -------
     bow = jax.tree_util.tree_map(lambda a: a[1], turns)
@@ -284,7 +278,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
         if c in flat:
             fx, fz, m, nf = flat[c]
             ax, az, am, na = aft[c]
-            N_gen = N_gen + _sum0(nf) + na
+            N_gen = N_gen + _fold0(nf) + na
         else:
             fx = fz = m = jnp.zeros((3,), dtype)
             ax = az = am = zero
@@ -297,9 +291,9 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     N_gen = N_gen + Fe_z * el.phi_h + Fe_x * el.d_h * el.dphi_h
 
     # --- totals (eq. 17, 23; SPEC 6.4) --------------------------------------------------------
-    Fx_t = sum(_sum0(arr[c][0]) for c in cats)
-    Fz_t = sum(_sum0(arr[c][1]) for c in cats)
-    M_aero = sum(_sum0(arr[c][2]) for c in cats)
+    Fx_t = sum(_fold0(arr[c][0]) for c in cats)
+    Fz_t = sum(_fold0(arr[c][1]) for c in cats)
+    M_aero = sum(_fold0(arr[c][2]) for c in cats)
     thrust = eng.thrust
     M_thrust = sf.z_thrust * thrust
     ca, sa = jnp.cos(x.alpha), jnp.sin(x.alpha)
