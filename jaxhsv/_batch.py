@@ -51,8 +51,8 @@ def chunked_vmap(fn, in_axes=0, chunk_size: int = DEFAULT_CHUNK):
         The batched function; outputs have the batch on their leading axis, as with ``vmap``.
 
     Raises:
-        ValueError: a bad ``chunk_size`` or ``in_axes``, or batched arguments of different
-            lengths (when the batched function is called).
+        ValueError: a bad ``chunk_size`` or ``in_axes``; when the batched function is called,
+            batched arguments of different lengths or without a leading axis.
     """
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
             or chunk_size < 1:
@@ -77,6 +77,11 @@ def chunked_vmap(fn, in_axes=0, chunk_size: int = DEFAULT_CHUNK):
         which = [i for i, a in enumerate(axes) if a == 0]
         if not which:
             raise ValueError("chunked_vmap needs at least one batched argument (in_axes 0)")
+        for i in which:
+            for x in jax.tree_util.tree_leaves(args[i]):
+                if np.ndim(x) == 0:
+                    raise ValueError(f"batched argument {i} (in_axes 0) has a 0-d leaf; batched "
+                                     "arguments need a leading batch axis")
         sizes = {int(np.shape(x)[0]) for i in which for x in jax.tree_util.tree_leaves(args[i])}
         if len(sizes) != 1:
             raise ValueError(f"batched arguments have different leading lengths: {sorted(sizes)}")

@@ -103,5 +103,7 @@ def test_bad_calls():
         f(jnp.ones(3), jnp.ones(5))
     with pytest.raises(ValueError, match="in_axes has 2 entries for 1 arguments"):
         f(jnp.ones(3))
+    with pytest.raises(ValueError, match="batched argument 1 .* has a 0-d leaf"):
+        f(jnp.ones(3), jnp.float64(2.0))
     with pytest.raises(ValueError, match="at least one batched argument"):
         chunked_vmap(lambda x: x, in_axes=(None,))(jnp.ones(3))
