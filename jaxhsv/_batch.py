@@ -77,12 +77,13 @@ def chunked_vmap(fn, in_axes=0, chunk_size: int = DEFAULT_CHUNK):
         which = [i for i, a in enumerate(axes) if a == 0]
         if not which:
             raise ValueError("chunked_vmap needs at least one batched argument (in_axes 0)")
+        sizes = set()
         for i in which:
             for x in jax.tree_util.tree_leaves(args[i]):
                 if np.ndim(x) == 0:
                     raise ValueError(f"batched argument {i} (in_axes 0) has a 0-d leaf; batched "
                                      "arguments need a leading batch axis")
-        sizes = {int(np.shape(x)[0]) for i in which for x in jax.tree_util.tree_leaves(args[i])}
+                sizes.add(int(np.shape(x)[0]))
         if len(sizes) != 1:
             raise ValueError(f"batched arguments have different leading lengths: {sorted(sizes)}")
         n = sizes.pop()

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 
 from .._jit import top_jit
 from .._results import Regime
-from .._safe import double_where
+from .._safe import double_where, pos_pow
 from .._validate import check_range
 from ._common import as_float, check_gamma, regime_or
 
@@ -229,9 +229,8 @@ def _inverse_pm_static(nu, g):
 def _inverse_pm_static_jvp(g, primals, tangents):
     (nu,), (dnu,) = primals, tangents
     M = _inverse_pm_static(nu, g)
-    s2 = jnp.maximum(M * M - 1.0, 0.0)
-    dnu_dM = jnp.sqrt(s2) / (M * (1.0 + 0.5 * (g - 1.0) * M * M))  # as in _pm_jvp
-    return M, dnu / dnu_dM
+    _, nu_M = jax.jvp(lambda m: _pm(m, g), (M,), (jnp.ones_like(M),))  # as _inverse_pm_jvp
+    return M, dnu / nu_M
 
 
 def _static_pow(x, c: float):
@@ -239,7 +238,7 @@ def _static_pow(x, c: float):
     small integer n (T^3.5 and T^2.5 for gamma = 1.4), else exp(c log x) (issue 10)."""
     n = round(2.0 * c)
     if abs(2.0 * c - n) >= 1e-12 or not 0 < n <= 16:
-        return jnp.exp(c * jnp.log(x))
+        return pos_pow(x, c)
     out = jnp.sqrt(x) if n % 2 else None
     m, base = n // 2, x
     while m:  # x^(n // 2) by binary powering

@@ -76,7 +76,7 @@ def _mode_sum(phi, q):
 def _fold0(a, op=operator.add):
     """``op``-reduction over the (short) leading axis, written out: a reduction this small is a
     kernel of its own in XLA:CPU (a YNNPACK reduce), a chain of slices fuses with its neighbours
-    (issue 10). ``op=operator.or_`` for flags."""
+    (issue 10). ``op=operator.or_`` / ``operator.and_`` for flags."""
     return functools.reduce(op, [a[i] for i in range(a.shape[0])])
 
 
@@ -115,9 +115,9 @@ def _sanitise(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     V, h, alpha, Q, delta_e, phi = (jnp.asarray(x, dtype) for x in (V, h, alpha, Q, delta_e, phi))
     eta = jnp.asarray(eta, dtype)
     eta_dot = jnp.asarray(eta_dot, dtype)
-    finite = ~(_fold0(~jnp.isfinite(jnp.stack([V, h, alpha, Q, delta_e, phi])), operator.or_)
-               | _fold0(~jnp.isfinite(eta), operator.or_)
-               | _fold0(~jnp.isfinite(eta_dot), operator.or_))
+    finite = (_fold0(jnp.isfinite(jnp.stack([V, h, alpha, Q, delta_e, phi])), operator.and_)
+              & _fold0(jnp.isfinite(eta), operator.and_)
+              & _fold0(jnp.isfinite(eta_dot), operator.and_))
     regime = flag(~finite, Regime.NONFINITE_INPUT)
     nominal = (8000.0, 85000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5)
     x = _Inputs(*(double_where(finite, v, s) for v, s in
@@ -235,8 +235,8 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     qbar = 0.5 * atm.rho * x.V * x.V
 
     # --- flexible rotations (eqs. 6-7, 28) ----------------------------------------------------
-    dtau1 = _fold0(sf.Phi1 * x.eta)
-    dtau2 = _fold0(sf.Phi2 * x.eta)
+    dtau1 = _mode_sum(sf.Phi1, x.eta)
+    dtau2 = _mode_sum(sf.Phi2, x.eta)
 
     # --- steady inviscid states: one vectorised turn for every flat face ----------------------
     # upper, forebody, nacelle underside, elevator lower (windward) and upper (leeward) face
