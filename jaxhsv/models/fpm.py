@@ -42,7 +42,7 @@ from ..aero import (
     surface_velocity,
 )
 from ..gas._turn import turn_with_pair
-from ..vehicle import Vehicle, canonical
+from ..vehicle import Vehicle, canonical, validate
 from ._surfaces import Aftbody, Elevator, FlatPanels, Surfaces, _weights, build_surfaces, resolve
 from .base import AbstractModel, Forces
 
@@ -460,6 +460,9 @@ class PhysicsModel(AbstractModel):
         # Python-float or weakly typed leaves (e.g. from eqx.tree_at) would make every program
         # of the model compile again for this vehicle; canonical() makes them plain arrays.
         vehicle = canonical(vehicle)
+        # eqx.tree_at variants skip Vehicle.__check_init__: check a concrete vehicle here, so a
+        # bad parameter is a clear error now rather than non-finite forces later (tracers pass).
+        validate(vehicle)
         self.vehicle = vehicle
         self.modes, self.surfaces = _build(vehicle) if _parts is None else _parts
 

@@ -15,15 +15,14 @@ MODEL_NAMES = ("fpm", "paper-com", "parker-com", "fitted-com", "fitted-com-exten
 VEHICLE_NAMES = ("calibrated", "literature")
 
 
-def _vehicle(name):
+def _vehicle(spec):
     vmod = importlib.import_module("jaxhsv.vehicle")
-    if name == "calibrated":
-        return vmod.calibrated_vehicle()
-    if name == "literature":
-        return vmod.literature_vehicle()
-    if hasattr(name, "beam"):  # a Vehicle instance
-        return name
-    raise ValueError(f"vehicle={name!r} is not one of {list(VEHICLE_NAMES)} (or a Vehicle)")
+    if isinstance(spec, vmod.Vehicle):
+        return spec
+    if isinstance(spec, (str, os.PathLike)):
+        return vmod.load_vehicle(spec)
+    raise ValueError(f"vehicle={spec!r} is not one of {list(VEHICLE_NAMES)}, a vehicle file "
+                     "or a Vehicle")
 
 
 def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
@@ -31,7 +30,8 @@ def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
 
     Args:
         name: one of 'fpm', 'paper-com', 'parker-com', 'fitted-com', 'fitted-com-extended'.
-        vehicle: 'calibrated' (default, the paper-calibrated vehicle), 'literature', or a
+        vehicle: 'calibrated' (default, the paper-calibrated vehicle), 'literature', the path
+            of a vehicle file (``jaxhsv.vehicle.load_vehicle``, docs/vehicle.md) or a
             ``jaxhsv.vehicle.Vehicle``; used by 'fpm' only (the COMs carry their own constants:
             'fitted-com' those of the vehicle it was fitted to, 'paper-com' and 'parker-com'
             Parker's [parker]).

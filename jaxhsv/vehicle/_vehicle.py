@@ -12,7 +12,6 @@ of this project (reason in docs/model.md).
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 
 import equinox as eqx
@@ -23,6 +22,7 @@ import numpy as np
 from .. import units
 from .._jit import point_filter_jit
 from .._validate import _fmt, is_concrete
+from ._params import PARAMETERS, coerce_value, range_error, resolve_name
 
 
 # Quoted literature values that this model does not use literally (see docs/model.md).
@@ -143,26 +143,6 @@ class Vehicle(eqx.Module):
             validate(self)
 
 
-# Names of the scalar fields that must be strictly positive, with a description for messages.
-_POSITIVE = {
-    "L": "total length [ft]",
-    "L_f": "forebody length [ft]",
-    "L_n": "nacelle length [ft]",
-    "L_a": "aftbody length [ft]",
-    "h_i": "inlet height [ft]",
-    "m": "mass per span [slug/ft]",
-    "Iyy": "pitch inertia [slug ft^2/ft]",
-    "c_e": "elevator chord [ft]",
-    "f_st": "stoichiometric ratio [-]",
-    "H_f": "heating value [BTU/lbm]",
-    "A_d": "diffuser area ratio [-]",
-    "A_n": "nozzle area ratio [-]",
-    "S_ref": "reference area [ft^2/ft]",
-    "c_ref": "reference chord [ft]",
-    "T_wall": "wall temperature [degR]",
-}
-
-
 def _scalar(v, name):
     a = np.asarray(v, dtype=float)
     if a.shape != ():
@@ -170,6 +150,33 @@ def _scalar(v, name):
     if not np.isfinite(a):
         raise ValueError(f"vehicle.{name}={float(a)} must be finite")
     return float(a)
+
+
+def _check_table(vehicle):
+    """Every parameter of the table (`jaxhsv.vehicle.PARAMETERS`) present on ``vehicle``: type,
+    shape, finiteness and physical range, in table order (message: name, value, range, unit)."""
+    for p in PARAMETERS:
+        try:
+            leaf = _get_path(vehicle, p.name)
+        except AttributeError:  # e.g. a beam type without point masses
+            continue
+        if p.kind == "int":
+            if isinstance(leaf, bool) or not isinstance(leaf, (int, np.integer)):
+                raise ValueError(f"vehicle.{p.name}={leaf!r} must be an integer")
+            if not p.in_range(leaf):
+                raise ValueError(range_error(p, leaf))
+            continue
+        if isinstance(leaf, (str, bool)) or leaf is None:
+            raise ValueError(f"vehicle.{p.name}={leaf!r} must be a number [{p.unit}]")
+        a = np.asarray(leaf)
+        if a.dtype == bool or not np.issubdtype(a.dtype, np.number):
+            raise ValueError(f"vehicle.{p.name}={leaf!r} must be numeric [{p.unit}]")
+        want = {"scalar": (), "vec3": (3,)}.get(p.kind)
+        if (want is None and a.ndim != 1) or (want is not None and a.shape != want):
+            w = "1-D" if want is None else f"of shape {want}"
+            raise ValueError(f"vehicle.{p.name} must be {w}; got shape {a.shape}")
+        if not np.all(p.in_range(a)):
+            raise ValueError(range_error(p, a))
 
 
 def _point_in_polygon(px, py, poly):
@@ -221,11 +228,14 @@ def canonical(vehicle: Vehicle) -> Vehicle:
 def validate(vehicle: Vehicle) -> Vehicle:
     """Check a concrete vehicle and raise ``ValueError`` naming the first bad parameter.
 
-    Checks: positive lengths, mass, inertia, areas and temperatures; angles in (0, 30) deg;
-    0 < eta_c <= 1; zeta of shape (3,) and >= 0; the outline closes (L_f + L_n + L_a = L to
+    Checks: every parameter of the table (`jaxhsv.vehicle.PARAMETERS`, docs/vehicle.md) has its
+    type and shape and is finite and inside its physical range (lengths, mass, inertia, areas
+    and temperatures positive; angles in (0, 30) deg; 0 < eta_c <= 1; zeta in [0, 1]); the
+    outline closes (L_f + L_n + L_a = L to
     1e-9 relative); the aftbody rises aft (closure angle in (0, 60) deg); the CG lies inside the
-    outline; the elevator hinge lies aft of the inlet; the beam length (if it has one) equals L
-    and its mass/stiffness leaves are positive. Tracer-valued vehicles are returned unchecked.
+    outline; the elevator hinge lies aft of the inlet; the beam length (if it has one) equals L,
+    its mass/stiffness leaves are positive and its point masses lie on it (as many positions as
+    masses, each in [0, L]). Tracer-valued vehicles are returned unchecked.
 
     Args:
         vehicle: the `Vehicle`.
@@ -238,27 +248,8 @@ def validate(vehicle: Vehicle) -> Vehicle:
     """
     if not is_concrete(vehicle):
         return vehicle
-    v = {}
-    for name in _POSITIVE:
-        v[name] = _scalar(getattr(vehicle, name), name)
-        if not v[name] > 0:
-            raise ValueError(
-                f"vehicle.{name}={v[name]:.6g} ({_POSITIVE[name]}) must be > 0"
-            )
-    for name in ("tau_1U", "tau_1L"):
-        a = _scalar(getattr(vehicle, name), name)
-        if not 0 < a < 30 * units.DEG:
-            raise ValueError(
-                f"vehicle.{name}={a / units.DEG:.6g} deg is outside the valid range (0, 30) deg"
-            )
-    for name in ("x_cg", "z_cg", "x_hinge", "z_hinge", "h_thrust", "S_ref", "z_T"):
-        _scalar(getattr(vehicle, name), name)
-    eta_c = _scalar(vehicle.eta_c, "eta_c")
-    if not 0 < eta_c <= 1:
-        raise ValueError(f"vehicle.eta_c={eta_c:.6g} is outside the valid range (0, 1]")
-    z = np.asarray(vehicle.zeta, dtype=float)
-    if z.shape != (3,) or not np.all(np.isfinite(z)) or np.any(z < 0):
-        raise ValueError(f"vehicle.zeta={z} must have shape (3,) with finite entries >= 0")
+    _check_table(vehicle)
+    v = {name: _scalar(getattr(vehicle, name), name) for name in ("L", "L_f", "L_n", "L_a")}
     tot = v["L_f"] + v["L_n"] + v["L_a"]
     if abs(tot - v["L"]) > 1e-9 * v["L"]:
         raise ValueError(
@@ -292,6 +283,19 @@ def validate(vehicle: Vehicle) -> Vehicle:
         if abs(float(bl) - v["L"]) > 1e-9 * v["L"]:
             raise ValueError(
                 f"vehicle.beam length {float(bl):.6g} ft must equal vehicle.L = {v['L']:.6g} ft"
+            )
+    pp, pm = getattr(beam, "point_positions", None), getattr(beam, "point_masses", None)
+    if pp is not None and pm is not None and np.shape(pp) != np.shape(pm):
+        raise ValueError(
+            f"vehicle.beam.point_positions (shape {np.shape(pp)}) and vehicle.beam.point_masses "
+            f"(shape {np.shape(pm)}) must have the same length"
+        )
+    if pp is not None and bl is not None and np.size(pp):
+        a = np.asarray(pp, dtype=float)
+        if np.any((a < 0) | (a > float(bl))):
+            raise ValueError(
+                f"vehicle.beam.point_positions={_fmt(a)} ft must each lie in [0, L] = "
+                f"[0, {float(bl):.6g}] ft"
             )
     for name, strict in (("mass_per_length", True), ("ei", True), ("point_masses", False)):
         leaf = getattr(beam, name, None)
@@ -468,33 +472,84 @@ def _get_path(obj, path):
 
 
 def apply_overrides(vehicle: Vehicle, params: dict) -> Vehicle:
-    """Return a new vehicle with the fields named by dotted paths replaced.
+    """Return a new vehicle with the parameters named by dotted paths replaced.
+
+    Names are those of the parameter table (`jaxhsv.vehicle.PARAMETERS`, docs/vehicle.md) or
+    their documented aliases (`jaxhsv.vehicle.ALIASES`, e.g. the paper's ``tau_1``, ``tau_2``).
+    Each value is checked before it is used: a number for a scalar, a list of numbers for an
+    array (``zeta`` of length 3; the beam's shape coefficients and point masses of any length,
+    point positions and masses of the same length), finite and inside the parameter's physical
+    range. ``beam.n_basis`` / ``beam.n_quad`` rebuild the beam (a changed ``n_basis`` without
+    ``n_quad`` takes the default ``n_quad``).
 
     Args:
         vehicle: the `Vehicle`.
-        params: ``{"x_cg": 54.0, "beam.EI": [...], ...}``; each value must have the shape of the
-            field it replaces.
+        params: ``{"x_cg": 54.0, "beam.ei": 2.0e8, "zeta": [0.02, 0.03, 0.02], ...}`` in the
+            units of the table.
 
     Returns:
-        A new, validated `Vehicle` (``eqx.tree_at``).
+        A new, validated `Vehicle` (``eqx.tree_at``; an array keeps the field's dtype).
 
     Raises:
-        ValueError: unknown path, shape mismatch, or an invalid resulting vehicle.
+        ValueError: one line naming the parameter: unknown name (with the close valid names),
+            wrong type or shape, non-finite, out of range, or an invalid resulting vehicle.
     """
+    if not isinstance(params, dict):
+        raise ValueError(f"vehicle parameters must be a dict NAME -> value; got "
+                         f"{type(params).__name__}")
+    resolved = {}
     for path, value in params.items():
+        name = resolve_name(path)
+        if name in resolved:
+            raise ValueError(f"vehicle parameter {name!r} is given twice (as {path!r} and an "
+                             "alias or name of it)")
+        resolved[name] = value
+    static = {}
+    for name, value in resolved.items():
+        if name in ("beam.n_basis", "beam.n_quad"):
+            static[name] = coerce_value(name, value)
+            continue
         try:
-            old = _get_path(vehicle, path)
+            old = _get_path(vehicle, name)
         except AttributeError as exc:
-            raise ValueError(f"unknown vehicle parameter path {path!r}") from exc
+            raise ValueError(f"vehicle parameter {name!r} does not exist on this vehicle's "
+                             f"{type(vehicle.beam).__name__}") from exc
         if not eqx.is_array(old):
-            raise ValueError(f"vehicle parameter {path!r} is not an array field")
-        new = jnp.asarray(value, dtype=old.dtype)
-        if new.shape != old.shape:
-            raise ValueError(
-                f"override {path!r} has shape {new.shape}, the field has shape {old.shape}"
-            )
-        vehicle = eqx.tree_at(lambda v, p=path: _get_path(v, p), vehicle, new)
+            raise ValueError(f"vehicle parameter {name!r} is not an array field")
+        shape = None if name.startswith("beam.") and np.ndim(old) == 1 else np.shape(old)
+        checked = coerce_value(name, value, shape)
+        new = jnp.asarray(checked, dtype=old.dtype)
+        vehicle = eqx.tree_at(lambda v, p=name: _get_path(v, p), vehicle, new)
+    if static:
+        vehicle = _rebuild_beam(vehicle, static)
     return validate(vehicle)
+
+
+def _rebuild_beam(vehicle, static):
+    from ..structure import Beam
+
+    b = vehicle.beam
+    if not isinstance(b, Beam):
+        raise ValueError(f"beam.n_basis / beam.n_quad can only be set on a jaxhsv.structure.Beam,"
+                         f" not {type(b).__name__}")
+    n_basis = static.get("beam.n_basis", b.n_basis)
+    n_quad = static.get("beam.n_quad", b.n_quad if n_basis == b.n_basis else None)
+    beam = Beam(b.length, b.mass_per_length, b.ei, mass_shape=b.mass_shape,
+                ei_shape=b.ei_shape, point_positions=b.point_positions,
+                point_masses=b.point_masses, n_basis=n_basis, n_quad=n_quad)
+    return dataclasses.replace(vehicle, beam=beam)
+
+
+def _calibrated_base(options: Options | None = None) -> Vehicle:
+    """The calibrated vehicle: `calibrated_beam()` and the committed trim calibration."""
+    from ..structure import calibrated_beam
+    from ._files import read_vehicle_file
+
+    veh = make_vehicle(calibrated_beam(), options)
+    if os.path.exists(_CALIBRATED_JSON):
+        _, params = read_vehicle_file(_CALIBRATED_JSON, definition=True)
+        veh = apply_overrides(veh, params)
+    return veh
 
 
 def calibrated_vehicle(options: Options | None = None, path: str | None = None) -> Vehicle:
@@ -504,7 +559,9 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
 
     Args:
         options: static `Options`.
-        path: alternative JSON file (default the committed one). An explicit path must exist.
+        path: a vehicle file (docs/vehicle.md) to load instead: it is a change to its ``base``
+            (default ``"calibrated"``, i.e. applied on top of this calibrated vehicle), exactly
+            as `load_vehicle` reads it. An explicit path must exist.
 
     Returns:
         `Vehicle`. Calibration is not validation: see SPEC section 11.
@@ -512,6 +569,8 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
     Raises:
         FileNotFoundError: ``path`` is given and no such file exists (without ``path``, a missing
             committed file means no trim overrides: the beam-calibrated literature vehicle).
+        ValueError: the file is malformed or names a bad parameter (one line, see
+            `load_vehicle`).
 
     Achieved (shipped files; scripts/calibrate_beam.py and scripts/calibrate_trim.py):
         - beam: omega = 19.743700, 47.785100, 94.820300 rad/s against eq. 27, relative errors
@@ -527,20 +586,16 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
           No plausible beam with eq. 27 held reaches them (best |Delta tau_1| 0.46 deg, with the
           trim moved): scripts/calibrate_deflections.py, docs/structure.md "reachable set".
     """
-    from ..structure import calibrated_beam
-
-    if path is not None and not os.path.isfile(path):
+    if path is None:
+        return _calibrated_base(options)
+    if not os.path.isfile(path):
         raise FileNotFoundError(
-            f"calibrated_vehicle: path={path!r} is not a file (expected the JSON written by "
-            "scripts/calibrate_trim.py; leave path=None for the committed one)"
+            f"calibrated_vehicle: path={path!r} is not a file (expected a vehicle file, "
+            "docs/vehicle.md; leave path=None for the committed calibration)"
         )
-    veh = make_vehicle(calibrated_beam(), options)
-    path = _CALIBRATED_JSON if path is None else path
-    if os.path.exists(path):
-        with open(path) as f:
-            data = json.load(f)
-        veh = apply_overrides(veh, data.get("parameters", {}))
-    return veh
+    from ._files import load_vehicle
+
+    return load_vehicle(path, options=options)
 
 
 def with_options(vehicle: Vehicle, **changes) -> Vehicle:
