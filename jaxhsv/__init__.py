@@ -47,6 +47,7 @@ from .analysis import (
     TrimResult as TrimResult,
     classify_modes as classify_modes,
     linearize as linearize,
+    lqr as lqr,
     poles as poles,
     to_python_control as to_python_control,
     transmission_zeros as transmission_zeros,

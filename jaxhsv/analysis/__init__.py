@@ -1,5 +1,6 @@
-"""Trim, linearisation, poles/zeros and modal analysis (SPEC section 10)."""
+"""Trim, linearisation, poles/zeros, modal analysis and LQR (SPEC section 10)."""
 
+from ._control import LQRResult as LQRResult, bryson as bryson, lqr as lqr
 from ._envelope import (
     LinearEnvelope as LinearEnvelope,
     linearize_envelope as linearize_envelope,
