@@ -49,6 +49,7 @@ from .analysis import (
     linearize as linearize,
     lqr as lqr,
     poles as poles,
+    sensitivity as sensitivity,
     to_python_control as to_python_control,
     transmission_zeros as transmission_zeros,
     trim as trim,

@@ -58,9 +58,10 @@ def test_modes_no_figure(tmp_path, capsys):
 
 
 def test_modes_bad_vehicle_is_usage_error(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["modes", "--vehicle", "nonsense"])
-    assert e.value.code == 2
+    # --vehicle takes calibrated | literature | a vehicle file (docs/vehicle.md)
+    assert main(["modes", "--vehicle", "nonsense"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'nonsense' is not one of" in err[0]
 
 
 def test_plot_functions(tmp_path):

@@ -20,6 +20,11 @@ from ._linear import (
     to_python_control as to_python_control,
     transmission_zeros as transmission_zeros,
 )
+from ._sensitivity import (
+    OUTPUT_UNITS as SENSITIVITY_OUTPUT_UNITS,
+    Sensitivity as Sensitivity,
+    sensitivity as sensitivity,
+)
 from ._trim import (
     TrimBounds as TrimBounds,
     TrimCode as TrimCode,

@@ -13,6 +13,7 @@ import sys
 
 
 COMMANDS = [
+    "vehicle",
     "forces",
     "modes",
     "trim",
@@ -22,6 +23,7 @@ COMMANDS = [
     "database",
     "fit",
     "reproduce",
+    "sensitivity",
 ]
 
 

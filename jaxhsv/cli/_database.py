@@ -4,7 +4,7 @@ import json
 import os
 import sys
 
-from ._common import add_vehicle_arg, print_json
+from ._common import add_vehicle_arg, check_vehicle_applies, print_json, vehicle_from_args
 
 
 MODELS = ("fpm", "paper-com", "parker-com", "fitted-com")
@@ -63,7 +63,8 @@ def add_parser(subparsers):
 
 
 def make_model(name, vehicle="calibrated"):
-    """The named model (``fpm``, ``paper-com``, ``parker-com``, ``fitted-com``)."""
+    """The named model (``fpm``, ``paper-com``, ``parker-com``, ``fitted-com``); ``vehicle``: a
+    `jaxhsv.vehicle.Vehicle`, 'calibrated', 'literature' or a vehicle file (fpm only)."""
     try:
         from ..models.registry import get_model
 
@@ -72,10 +73,9 @@ def make_model(name, vehicle="calibrated"):
         pass
     if name == "fpm":
         from ..models.fpm import PhysicsModel
-        from ..vehicle import calibrated_vehicle, literature_vehicle
+        from ..vehicle import load_vehicle
 
-        veh = {"calibrated": calibrated_vehicle, "literature": literature_vehicle}[vehicle]()
-        return PhysicsModel(veh)
+        return PhysicsModel(load_vehicle(vehicle))
     if name == "paper-com":
         from ..models.com import paper_com
 
@@ -89,6 +89,11 @@ def make_model(name, vehicle="calibrated"):
 
         return ParkerCOM()
     raise ValueError(f"--model {name!r} is not one of {MODELS}")
+
+
+def _model(args):
+    check_vehicle_applies(args, args.model)
+    return make_model(args.model, vehicle_from_args(args) if args.model == "fpm" else "calibrated")
 
 
 def run(args):
@@ -135,7 +140,7 @@ def _run(args, dist):
     if design.method != "grid" and args.samples is None:
         raise ValueError(f"--samples is required for a {design.method!r} design")
     if args.local_processes is not None:
-        model = make_model(args.model, args.vehicle)
+        model = _model(args)
         del model  # built here only to check the model options before any process starts
         _check_out(args.out)
         argv = dist.strip_option(args.argv, "--local-processes")
@@ -151,7 +156,7 @@ def _run(args, dist):
             quiet=args.quiet,
         )
     group = dist.group_from_arguments(args)  # before any JAX computation
-    model = make_model(args.model, args.vehicle)
+    model = _model(args)
     rep = generate_to_file(
         model,
         design,
@@ -174,6 +179,7 @@ def _run(args, dist):
         "out": rep.path,
         "model": args.model,
         "vehicle": args.vehicle if args.model == "fpm" else None,
+        "vehicle_set": list(args.set) if args.model == "fpm" else None,
         "n_samples": rep.n_samples,
         "n_invalid": rep.n_invalid,
         "chunks": {

@@ -3,7 +3,7 @@
 import os
 import time
 
-from ._common import add_vehicle_arg, print_json
+from ._common import add_vehicle_arg, model_from_args, print_json
 from ._trimargs import MODELS
 
 
@@ -144,7 +144,6 @@ def _run(args, dist):
 
     from ..analysis import linearize_envelope_chunked, save_envelope, save_envelope_mat
     from ..analysis._envelope import default_chunk_altitudes, envelope_chunks, envelope_provenance
-    from ..models.registry import get_model
 
     machs = _axis("--mach", *args.mach, args.grid[0], 1.0, True, None)
     alts = _axis(
@@ -169,7 +168,7 @@ def _run(args, dist):
     )
     pdir = os.fspath(args.out) + ".partial"
     if args.local_processes is not None:
-        model = get_model(args.model, vehicle=args.vehicle, coeffs=args.coeffs)
+        model = model_from_args(args, coeffs=args.coeffs)
         del model  # built here only to check the model options before any process starts
         argv = dist.strip_option(args.argv, "--local-processes")
         if "--quiet" not in argv:
@@ -184,11 +183,12 @@ def _run(args, dist):
             quiet=args.quiet,
         )
     group = dist.group_from_arguments(args)  # before any JAX computation
-    model = get_model(args.model, vehicle=args.vehicle, coeffs=args.coeffs)
+    model = model_from_args(args, coeffs=args.coeffs)
 
     options = {
         "model": args.model,
         "vehicle": args.vehicle if args.model == "fpm" else None,
+        "vehicle_set": list(args.set) if args.model == "fpm" else None,
         "coeffs": os.path.abspath(args.coeffs) if args.coeffs else None,
         "mach_range": list(args.mach),
         "altitude_ft_range": list(args.altitude_ft),

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ._common import add_vehicle_arg, print_json
+from ._common import add_vehicle_arg, print_json, vehicle_from_args, vehicle_label, vehicle_record
 
 
 def add_parser(subparsers):
@@ -41,11 +41,10 @@ def compute(args):
     from .._validate import check_range
     from ..atmosphere import H_MAX_FT, H_MIN_FT, us76
     from ..models.fpm import SURFACE_NAMES, physics_forces
-    from ..vehicle import calibrated_vehicle, literature_vehicle
 
     check_range("--mach", args.mach, 1.0, None, lo_open=True)
     check_range("--altitude-ft", args.altitude_ft, H_MIN_FT, H_MAX_FT, unit="ft")
-    veh = {"literature": literature_vehicle, "calibrated": calibrated_vehicle}[args.vehicle]()
+    veh = vehicle_from_args(args)
     V = args.mach * float(us76(args.altitude_ft).a)
     f = physics_forces(veh, V, args.altitude_ft, args.alpha_deg * units.DEG,
                        args.q_deg_s * units.DEG, jnp.asarray(args.eta), jnp.asarray(args.eta_dot),
@@ -62,7 +61,7 @@ def compute(args):
     engine = {k[len("engine_"):]: np.asarray(v).tolist() for k, v in ex.items()
               if k.startswith("engine_")}
     return {
-        "vehicle": args.vehicle,
+        **vehicle_record(args),
         "mach": args.mach, "altitude_ft": args.altitude_ft, "V_ft_s": V,
         "alpha_deg": args.alpha_deg, "delta_e_deg": args.delta_e_deg, "phi": args.phi,
         "eta": list(args.eta), "eta_dot": list(args.eta_dot),
@@ -83,7 +82,7 @@ def run(args):
     if args.json:
         print_json(out)
         return 0
-    print(f"physics-based model, {out['vehicle']} vehicle: Mach {out['mach']:g}, "
+    print(f"physics-based model, vehicle {vehicle_label(args)}: Mach {out['mach']:g}, "
           f"{out['altitude_ft']:g} ft, alpha {out['alpha_deg']:g} deg, delta_e "
           f"{out['delta_e_deg']:g} deg, phi {out['phi']:g}")
     print(f"  L = {out['L']:.6g} lbf/ft   D = {out['D']:.6g} lbf/ft   T = {out['T']:.6g} lbf/ft")

@@ -4,7 +4,7 @@ import os
 
 import numpy as np
 
-from ._common import add_vehicle_arg, print_json
+from ._common import add_vehicle_arg, print_json, vehicle_from_args, vehicle_label
 
 
 def add_parser(subparsers):
@@ -24,23 +24,25 @@ def add_parser(subparsers):
     p.set_defaults(func=run)
 
 
-def _beam(which):
-    from ..structure import calibrated_beam, literature_beam
+def _beam(which, sets=None):
+    """The beam of the vehicle ``which`` (calibrated | literature | a vehicle file) with
+    ``sets`` (``["NAME=VALUE", ...]``) applied."""
+    from ..vehicle import load_vehicle
 
-    # The vehicle embeds these same beams (jaxhsv.vehicle literature/calibrated_vehicle).
-    return {"literature": literature_beam, "calibrated": calibrated_beam}[which]()
+    return load_vehicle(which, sets=sets).beam
 
 
-def compute(which):
+def compute(which, sets=None):
     """Numbers printed by the command, as plain Python (for the CLI and its tests)."""
     import jax.numpy as jnp
 
     from ..structure import DELTA_TAU_PAPER_DEG, ETA_TABLE7, OMEGA_PAPER, modes
 
-    md = modes(_beam(which), n_modes=3)
+    md = modes(_beam(which, sets), n_modes=3)
     d1, d2 = md.delta_tau(jnp.asarray(ETA_TABLE7))
     return md, {
         "vehicle": which,
+        "vehicle_set": list(sets or []),
         "omega": np.asarray(md.omega).tolist(),
         "omega_paper": list(OMEGA_PAPER),
         "phi_prime_nose": np.asarray(md.Phi1).tolist(),
@@ -53,23 +55,25 @@ def compute(which):
 
 
 def run(args):
-    md, out = compute(args.vehicle)
+    beam = vehicle_from_args(args).beam
+    md, out = compute(args.vehicle, args.set)
+    label = vehicle_label(args)
+    # Figure names: the built-in vehicle's name, else the file's stem (and "_set" with --set).
+    tag = os.path.splitext(os.path.basename(args.vehicle))[0] + ("_set" if args.set else "")
     fig = dist = None
     if not args.no_figure:
         from ..plotting.modes import plot_beam_distributions, plot_mode_shapes
 
-        path = os.path.join(args.out_dir, f"modes_{args.vehicle}.png")
-        fig = os.fspath(plot_mode_shapes(md, path, title=f"Mode shapes, {args.vehicle} beam"))
-        path = os.path.join(args.out_dir, f"beam_{args.vehicle}.png")
-        dist = os.fspath(
-            plot_beam_distributions(_beam(args.vehicle), path, title=f"{args.vehicle} beam")
-        )
+        path = os.path.join(args.out_dir, f"modes_{tag}.png")
+        fig = os.fspath(plot_mode_shapes(md, path, title=f"Mode shapes, {label} beam"))
+        path = os.path.join(args.out_dir, f"beam_{tag}.png")
+        dist = os.fspath(plot_beam_distributions(beam, path, title=f"{label} beam"))
     out["figure"] = fig
     out["figure_distributions"] = dist
     if args.json:
         print_json(out)
         return 0
-    print(f"Elastic modes of the {args.vehicle} beam (assumed modes, mass-normalised, phi(0) > 0)")
+    print(f"Elastic modes of the {label} beam (assumed modes, mass-normalised, phi(0) > 0)")
     print(f"{'mode':>4} {'omega [rad/s]':>14} {'paper':>9} {'Phi1 [1/ft]':>13} {'Phi2 [1/ft]':>13}")
     for i in range(3):
         print(

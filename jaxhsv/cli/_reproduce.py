@@ -3,6 +3,8 @@
 import os
 import sys
 
+from ._common import add_vehicle_arg
+
 
 def add_parser(sub):
     p = sub.add_parser(
@@ -14,7 +16,7 @@ def add_parser(sub):
     )
     p.add_argument("--out", default="out", help="output folder (default: out)")
     p.add_argument("--quick", action="store_true", help="small database; under a minute")
-    p.add_argument("--vehicle", choices=["calibrated", "literature"], default="calibrated")
+    add_vehicle_arg(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=run)
 
@@ -22,7 +24,8 @@ def add_parser(sub):
 def run(args):
     from jaxhsv.report.reproduce import reproduce
 
-    res = reproduce(args.out, quick=args.quick, vehicle=args.vehicle, progress=not args.quiet)
+    res = reproduce(args.out, quick=args.quick, vehicle=args.vehicle, progress=not args.quiet,
+                    sets=args.set)
     report = os.path.join(os.path.abspath(args.out), "report.md")
     failed = [k for k, v in res["sections"].items() if v["status"] != "ok"]
     for k in failed:

@@ -5,7 +5,7 @@ import os
 
 import numpy as np
 
-from ._common import atomic_write_text, print_json
+from ._common import atomic_write_text, print_json, vehicle_label
 from ._trimargs import add_condition_args, solve_trim, trim_dict
 
 
@@ -249,8 +249,8 @@ def run(args):
     data = np.column_stack([np.asarray(sol.ts), np.asarray(sol.xs), np.asarray(sol.us)])
     buf = io.StringIO()
     msgs = "; ".join(describe_sim(sol.result))
-    buf.write(f"# jaxhsv simulate: model={args.model} vehicle={args.vehicle}; units ft, s, rad; "
-              f"{_csv_feedback(fb_info)}; result={int(sol.result)} ({msgs})\n")
+    buf.write(f"# jaxhsv simulate: model={args.model} vehicle={vehicle_label(args)}; "
+              f"units ft, s, rad; {_csv_feedback(fb_info)}; result={int(sol.result)} ({msgs})\n")
     np.savetxt(buf, data, delimiter=",", header=",".join(["t"] + names), comments="",
                fmt="%.12g")
     atomic_write_text(args.csv, buf.getvalue())

@@ -1,6 +1,6 @@
 """Argument helpers shared by ``jaxhsv trim``, ``linearize`` and ``simulate``."""
 
-from ._common import add_vehicle_arg
+from ._common import add_vehicle_arg, model_from_args
 
 
 MODELS = ("fpm", "paper-com", "parker-com", "fitted-com", "fitted-com-extended")
@@ -22,9 +22,8 @@ def add_condition_args(p):
 def solve_trim(args):
     """(model, TrimResult) for the parsed condition (Mach 8 if neither speed is given)."""
     from ..analysis import trim
-    from ..models.registry import get_model
 
-    model = get_model(args.model, vehicle=args.vehicle, coeffs=getattr(args, "coeffs", None))
+    model = model_from_args(args, coeffs=getattr(args, "coeffs", None))
     if args.velocity_fps is not None:
         r = trim(model, velocity=args.velocity_fps, altitude=args.altitude_ft)
     else:

@@ -49,7 +49,8 @@ ETA_UNIT = "(slug·ft)^½"  # mass normalisation per unit span (docs/structure.m
 class _Ctx:
     """State shared by the steps (vehicle, models, trims, figures folder)."""
 
-    def __init__(self, out_dir, quick, vehicle_name):
+    def __init__(self, out_dir, quick, vehicle_name, vehicle=None):
+        self.vehicle = vehicle  # a prebuilt Vehicle (else built from vehicle_name)
         self.out_dir = out_dir
         self.fig_dir = os.path.join(out_dir, "figures")
         os.makedirs(self.fig_dir, exist_ok=True)
@@ -67,9 +68,9 @@ class _Ctx:
 
 def step_vehicle(ctx):
     from ..plotting.vehicle import plot_vehicle
-    from ..vehicle import calibrated_vehicle, literature_vehicle
+    from ..vehicle import load_vehicle
 
-    veh = calibrated_vehicle() if ctx.vehicle_name == "calibrated" else literature_vehicle()
+    veh = ctx.vehicle if ctx.vehicle is not None else load_vehicle(ctx.vehicle_name)
     ctx.cache["vehicle"] = veh
     path = plot_vehicle(veh, ctx.fig("vehicle.png"))
     calibrated = os.path.exists(
@@ -89,6 +90,9 @@ def step_vehicle(ctx):
             )
             if ctx.vehicle_name == "calibrated"
             else "The literature vehicle: SPEC 4 defaults and documented choices, uncalibrated."
+            if ctx.vehicle_name == "literature"
+            else "A user vehicle (a vehicle file and/or --set changes, docs/vehicle.md): no "
+            "number of it is marked calibrated."
         )
         + " Numbers marked *calibrated* agree by construction; all others are predictions."
     )
@@ -954,13 +958,23 @@ def _parker_line(sections):
     )
 
 
-def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True):
-    """Run every step and write the report. Returns the results dict (also in results.json)."""
+def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True, sets=None):
+    """Run every step and write the report. Returns the results dict (also in results.json).
+
+    ``vehicle``: 'calibrated', 'literature' or a vehicle file; ``sets``: parameter changes on
+    top (``["NAME=VALUE", ...]`` or a dict, docs/vehicle.md). Only the unchanged calibrated
+    vehicle marks numbers as calibrated.
+    """
     from .. import __version__
     from ..cli._common import atomic_write_text
+    from ..vehicle import load_vehicle
 
+    veh = load_vehicle(vehicle, sets=sets)  # a bad spec or parameter fails before any step
+    if sets:
+        items = sets.items() if isinstance(sets, dict) else [s.split("=", 1) for s in sets]
+        vehicle = " ".join([str(vehicle)] + [f"--set {k}={v}" for k, v in items])
     out_dir = os.path.abspath(out_dir)
-    ctx = _Ctx(out_dir, quick, vehicle)
+    ctx = _Ctx(out_dir, quick, vehicle, veh)
     sections = {}
     t_all = time.perf_counter()
     fns = dict(STEPS)
