@@ -140,3 +140,62 @@ def test_cli_bad_input_is_one_line(argv, needle):
     assert proc.returncode == 2
     assert needle in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+# --- A researcher's own program: jit / jacfwd / grad through trim -> linearize -> eig ---------
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+
+from jaxhsv.analysis._trim import trimmed_with  # noqa: E402
+
+
+def _parker_max_re(cm_a, model=None):
+    m0 = ParkerCOM()
+    m = eqx.tree_at(lambda p: p.CM_a, m0, cm_a)
+    tr = trim(m, velocity=7702.0808, altitude=85000.0)
+    ss = linearize(m if model is None else model, tr)
+    return jnp.max(jnp.linalg.eigvals(ss.A).real)
+
+
+def test_linearize_of_the_same_model_reuses_the_trims_linearisation():
+    seen = {}
+
+    def f(cm_a):
+        m = eqx.tree_at(lambda p: p.CM_a, ParkerCOM(), cm_a)
+        tr = trim(m, velocity=7702.0808, altitude=85000.0)
+        other = eqx.tree_at(lambda p: p.CM_a, ParkerCOM(), cm_a + 0.0)
+        seen["same"] = trimmed_with(tr, m)
+        seen["other"] = trimmed_with(tr, other)
+        seen["reused"] = linearize(m, tr).A is tr.A
+        seen["recomputed"] = linearize(other, tr).A is not tr.A
+        return linearize(m, tr).A
+
+    A = jax.jit(f)(jnp.asarray(float(ParkerCOM().CM_a)))
+    assert seen == {"same": True, "other": False, "reused": True, "recomputed": True}
+    m = ParkerCOM()
+    ref = linearize(m, trim(m, velocity=7702.0808, altitude=85000.0)).A
+    np.testing.assert_allclose(A, ref, rtol=1e-12, atol=1e-12 * float(jnp.max(jnp.abs(ref))))
+
+
+@pytest.mark.parametrize("mode", ["jacfwd", "grad"])
+def test_derivative_of_a_composed_program_equals_central_differences(mode):
+    c0 = float(ParkerCOM().CM_a)
+    d = jax.jit(getattr(jax, mode)(_parker_max_re))(jnp.asarray(c0))
+    h = 1e-6 * abs(c0)
+    fd = (float(_parker_max_re(c0 + h)) - float(_parker_max_re(c0 - h))) / (2 * h)
+    assert float(d) == pytest.approx(fd, rel=1e-6)
+    assert abs(fd) > 1e-3
+
+
+@pytest.mark.slow
+def test_fpm_composed_jacfwd_equals_sensitivity(sens):
+    veh0 = calibrated_vehicle()
+
+    def f(x_cg):
+        m = PhysicsModel(eqx.tree_at(lambda v: v.x_cg, veh0, x_cg))
+        tr = trim(m, **COND)
+        return jnp.max(jnp.linalg.eigvals(linearize(m, tr).A).real)
+
+    d = jax.jit(jax.jacfwd(f))(jnp.asarray(float(veh0.x_cg)))
+    assert float(d) == pytest.approx(sens.derivatives["short_period_unstable"][0], rel=1e-8)

@@ -21,7 +21,7 @@ from ._linear import (
     transmission_zeros as transmission_zeros,
 )
 from ._sensitivity import (
-    OUTPUT_UNITS as SENSITIVITY_OUTPUT_UNITS,
+    OUTPUT_UNITS as SENSITIVITY_OUTPUT_UNITS,  # noqa: F401  (units of the outputs)
     Sensitivity as Sensitivity,
     sensitivity as sensitivity,
 )

@@ -17,7 +17,7 @@ import numpy as np
 from .._validate import is_concrete
 from ..dynamics._eom import INPUTS, eom, eom_jacobian_jit, state_names
 from ..models.base import AbstractModel
-from ._trim import TrimResult
+from ._trim import TrimResult, trimmed_with
 
 
 OUTPUTS = ("V", "h", "gamma", "alpha")
@@ -161,7 +161,10 @@ def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = Fa
         raise ValueError(f"state must have shape ({n_x},); got {x0.shape}")
     if u0.shape != (2,):
         raise ValueError(f"u must have shape (2,); got {u0.shape}")
-    _, A, B, _ = eom_jacobian_jit(model, x0, u0)
+    if isinstance(operating_point, TrimResult) and trimmed_with(operating_point, model):
+        A, B = (jnp.asarray(a, dt) for a in (operating_point.A, operating_point.B))
+    else:
+        _, A, B, _ = eom_jacobian_jit(model, x0, u0)
     if check:
         steps = jnp.asarray(_fd_steps(x0, u0, dt), dt)
         concrete = is_concrete((x0, u0, eqx.filter(model, eqx.is_array)))

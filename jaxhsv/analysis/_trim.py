@@ -113,8 +113,9 @@ class TrimResult(eqx.Module):
         tol: acceptance tolerance on ``residual_norm``.
         A, B: Jacobians d xdot/dx (n_x, n_x) and d xdot/du (n_x, 2) of the equations of motion
             at the returned point, from the solver's last evaluation (free: e.g. a linear model
-            at every point of an envelope). They carry no derivatives; ``linearize`` gives
-            differentiable ones.
+            at every point of an envelope). Under a transformation (``jax.jacfwd``, ``grad``)
+            they carry the derivatives of the linearisation at the moving trim, and
+            ``linearize(model, result)`` of the same model returns them.
         n_modes: number of elastic modes (static).
     """
 
@@ -527,7 +528,40 @@ def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     Used under transformations (jit, vmap, grad) and by the envelope."""
     V, h, lo, hi, z0 = _start(model, V, h, guess, lo, hi)
     z, (ev, iters, hit) = _solve_traced(model, V, h, z0, lo, hi, max_steps, solver == "newton")
-    return _finish(model, V, h, z, ev, iters, hit, lo, hi, tol)
+    res = _finish(model, V, h, z, ev, iters, hit, lo, hi, tol)
+    arrays, static = eqx.partition(model, eqx.is_array)
+    A, B = _linearisation_at(static, res.A, res.B, arrays, res.x, res.u)
+    return eqx.tree_at(lambda r: (r.A, r.B), res, (A, B))
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _linearisation_at(static, A, B, arrays, x, u):
+    """The solver's own last (A, B) at the returned trim state, as a differentiable function of
+    the model and the trim state: its value costs nothing, and its derivative is the forward
+    derivative of the value-and-Jacobian kernel along the tangents of the model and of the trim
+    (x, u), which the implicit solve gives. So ``linearize(model, trim(model, ...))`` under a
+    transformation needs no second linearisation of the model (``linearize`` reuses these)."""
+    return A, B
+
+
+@_linearisation_at.defjvp
+def _linearisation_at_jvp(static, primals, tangents):
+    A, B, arrays, x, u = primals
+    _, _, t_arrays, t_x, t_u = tangents
+    f = lambda arrays, x, u: eom_jacobian(eqx.combine(arrays, static), x, u)[1:3]
+    _, (dA, dB) = jax.jvp(f, (arrays, x, u), (t_arrays, t_x, t_u))
+    return (A, B), (dA, dB)
+
+
+def trimmed_with(result, model) -> bool:
+    """True when ``result`` was returned by ``trim`` of this very ``model`` in the current trace
+    (the same array objects), so its ``A`` and ``B`` are the model's linearisation at the trim
+    with derivatives attached (``_linearisation_at``)."""
+    mine = getattr(result, "_trimmed_model_leaves", None)
+    if mine is None:
+        return False
+    leaves = jax.tree_util.tree_leaves(eqx.filter(model, eqx.is_array))
+    return len(leaves) == len(mine) and all(a is b for a, b in zip(leaves, mine))
 
 
 # The eager trim's small programs are point programs (jaxhsv._xla.point_options).
@@ -663,6 +697,9 @@ def trim(
         (eqx.filter(model, eqx.is_array), V, h, g)))
     core = _trim_eager if concrete else _trim_core
     res = core(model, V, h, g, lo, hi, _make_solver(solver), int(max_steps), float(tol))
+    if core is _trim_core:  # traced: let `linearize` of the same model reuse (A, B)
+        object.__setattr__(res, "_trimmed_model_leaves", tuple(
+            jax.tree_util.tree_leaves(eqx.filter(model, eqx.is_array))))
     if throw and is_concrete(res.result) and np.any(np.asarray(res.result) != 0):
         raise TrimError(res.message())
     return res
