@@ -34,6 +34,7 @@ from . import (
     vehicle as vehicle,
 )
 from ._batch import chunked_vmap as chunked_vmap
+from ._cache import enable_compilation_cache as enable_compilation_cache
 from ._results import Regime as Regime, describe as describe, is_valid as is_valid
 from ._xla import (  # noqa: E402
     bulk_compile_options as bulk_compile_options,

@@ -58,7 +58,7 @@ def enable(path: str | os.PathLike | None) -> None:
     except ImportError:
         _STORE = None
         return
-    os.makedirs(path, exist_ok=True)
+    os.makedirs(path, mode=0o700, exist_ok=True)
     _STORE = os.fspath(path)
 
 

@@ -29,26 +29,20 @@ COMMANDS = [
 
 def _configure_jax():
     os.environ.setdefault("JAX_ENABLE_X64", "1")
+    import warnings
+
     import jax
 
     jax.config.update("jax_enable_x64", True)
-    cache = os.environ.get(
-        "JAXHSV_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache", "jaxhsv", "xla")
-    )
-    if cache and cache.lower() != "off":
-        try:
-            os.makedirs(cache, exist_ok=True)
-            jax.config.update("jax_compilation_cache_dir", cache)
-            # Every program, however small: a CLI call runs dozens of small ones (the trim's
-            # update step, eager array ops) whose compiles add up to a second (issue 10).
-            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-            # The model's kernel as a serialised program beside it: a warm call loads it
-            # instead of tracing and lowering the model again (jaxhsv._aot, issue 10).
-            from jaxhsv import _aot
+    from jaxhsv import enable_compilation_cache
 
-            _aot.enable(os.path.join(cache, "exported"))
-        except OSError:
-            pass
+    # Every program is cached, however small (a CLI call runs dozens of small ones), and the
+    # model's kernels are stored as exported programs beside them (jaxhsv/_cache.py).
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        enable_compilation_cache()
+    for w in caught:
+        print(f"jaxhsv: warning: {str(w.message).removeprefix('jaxhsv: ')}", file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:
