@@ -6,7 +6,10 @@ the centre of gravity. All lengths are ft, angles rad, per unit span.
 
 Provenance tags: [paper] the paper, [lit] literature-quoted value for the Bolender-Doman
 vehicle (not verified against the original table), [parker] Parker et al. 2007, [ours] a choice
-of this project (reason in docs/model.md).
+of this project (reason in docs/model.md), [calibrated] set by the shipped calibration.
+
+Every parameter (dotted name, unit, source, valid range) is in `jaxhsv.vehicle.PARAMETERS`;
+vehicle files and their loader are in ``_files.py`` (docs/vehicle.md).
 """
 
 from __future__ import annotations
@@ -70,8 +73,10 @@ class Vehicle(eqx.Module):
     """The flexible hypersonic vehicle as a differentiable pytree.
 
     Every array field is differentiable (``eqx.filter_grad`` w.r.t. the whole vehicle works);
-    ``options`` is static. Build with `literature_vehicle` / `calibrated_vehicle` or change a
-    field with ``eqx.tree_at`` / `apply_overrides`.
+    ``options`` is static. Build with `literature_vehicle` / `calibrated_vehicle` /
+    `load_vehicle` (a vehicle file, docs/vehicle.md) or change a field with ``eqx.tree_at`` /
+    `apply_overrides` (which checks the value; ``tree_at`` does not, `PhysicsModel` does).
+    Names, units, sources and valid ranges of every field: `jaxhsv.vehicle.PARAMETERS`.
 
     Attributes:
         L: total length [ft] [lit 100]. Must equal L_f + L_n + L_a (outline closure).
@@ -83,7 +88,9 @@ class Vehicle(eqx.Module):
             tau_2 (paper's tau_3) is *derived* from outline closure (14.41 deg at the defaults;
             the quoted 14.342 deg is `TAU_2_QUOTED_DEG`), see `geometry`.
         h_i: inlet height, body to cowl lip [ft] [lit 3.5].
-        m: mass per unit span [slug/ft] [parker 300].
+        m: rigid-body mass per unit span [slug/ft] [parker 300; calibrated 319.59], used by
+            the rigid-body equations of motion only: it is not tied to the beam's own mass,
+            which alone sets the flexible modes (docs/vehicle.md, "Masses").
         Iyy: pitch inertia per unit span about the CG [slug ft^2/ft] [parker 5.0e5].
         x_cg: CG position, distance aft of the nose [ft] [ours].
         z_cg: CG position below the reference line (zeta) [ft] [ours].
