@@ -281,3 +281,16 @@ def test_cli_trim_with_set_equals_api_tree_at(capsys, cal):
     assert out["delta_e_deg"] == float(np.degrees(r.delta_e))
     assert out["phi"] == float(r.phi)
     assert out["eta"] == [float(e) for e in np.asarray(r.eta)]
+
+
+def test_get_model_takes_a_spec_or_path(tmp_path, cal):
+    from jaxhsv.models.registry import get_model
+
+    p = tmp_path / "v.json"
+    p.write_text(json.dumps({"parameters": {"x_cg": 59.4, "tau_1": 0.06}}))
+    model = get_model("fpm", vehicle=str(p))
+    assert _bits(model.vehicle) == _bits(apply_overrides(cal, {"x_cg": 59.4, "tau_1U": 0.06}))
+    assert _bits(get_model("fpm", vehicle="literature").vehicle) == _bits(literature_vehicle())
+    with pytest.raises(ValueError, match="x_gc"):
+        p.write_text(json.dumps({"parameters": {"x_gc": 59.4}}))
+        get_model("fpm", vehicle=str(p))
