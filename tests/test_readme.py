@@ -26,7 +26,7 @@ def test_readme_has_the_three_examples():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("index", range(3))
+@pytest.mark.parametrize("index", range(len(_python_blocks())))
 def test_readme_example_runs(index, tmp_path):
     code = _python_blocks()[index]
     env = dict(os.environ, JAX_ENABLE_X64="1", MPLBACKEND="Agg")
