@@ -43,6 +43,7 @@ from ._xla import (  # noqa: E402
 )
 from .analysis import (
     StateSpace as StateSpace,
+    SweepResult as SweepResult,
     TrimBounds as TrimBounds,
     TrimCode as TrimCode,
     TrimResult as TrimResult,
@@ -50,11 +51,14 @@ from .analysis import (
     linearize as linearize,
     lqr as lqr,
     poles as poles,
+    sample_vehicles as sample_vehicles,
     sensitivity as sensitivity,
+    stack_vehicles as stack_vehicles,
     to_python_control as to_python_control,
     transmission_zeros as transmission_zeros,
     trim as trim,
     trim_envelope as trim_envelope,
+    vehicle_sweep as vehicle_sweep,
 )
 from .atmosphere import exponential as exponential, us76 as us76
 from .data import (

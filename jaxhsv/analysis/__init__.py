@@ -25,6 +25,15 @@ from ._sensitivity import (
     Sensitivity as Sensitivity,
     sensitivity as sensitivity,
 )
+from ._sweep import (
+    ModalSummary as ModalSummary,
+    SweepResult as SweepResult,
+    VehicleSamples as VehicleSamples,
+    classify_modes_jax as classify_modes_jax,
+    sample_vehicles as sample_vehicles,
+    stack_vehicles as stack_vehicles,
+    vehicle_sweep as vehicle_sweep,
+)
 from ._trim import (
     TrimBounds as TrimBounds,
     TrimCode as TrimCode,
