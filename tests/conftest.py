@@ -57,6 +57,7 @@ HEAVY_FIRST = (
     "tests/test_reproduce.py",
     "tests/test_distributed.py::test_fpm_envelope",
     "tests/test_eigen_sensitivity.py",
+    "tests/test_design_study.py::test_quick_study_json",
     "tests/test_fpm_trim.py",
     "tests/test_fpm.py::test_gradients_wrt_vehicle_parameters",
     "tests/test_readme.py",
