@@ -19,6 +19,7 @@ COMMANDS = [
     "trim",
     "linearize",
     "envelope",
+    "uncertainty",
     "simulate",
     "database",
     "fit",
