@@ -8,6 +8,7 @@ building a new one.
 import json
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 
@@ -153,3 +154,110 @@ def test_reproduce_screenshot(quick_report, tmp_path):
     if not shot.exists():
         pytest.skip(f"the browser could not render headless here: {proc.stderr[-500:]}")
     assert shot.stat().st_size > 20_000  # a rendered page, not a blank one
+
+
+# --------------------------------------------------------------------------------------------
+# The page in a real browser (playwright driving the system chromium; CI installs it: .ci/run)
+
+# What the page's rendered text must not contain: Markdown that reached the reader unrendered.
+_RAW_TEXT = (
+    ("a line starting with '#'", re.compile(r"^[ \t]*#", re.M)),
+    ("'**'", re.compile(r"\*\*")),
+    ("a table separator '|---|'", re.compile(r"\|[ \t]*:?-{3,}")),
+    ("a backtick fence", re.compile(r"```")),
+)
+
+# Runs in the page: every image made eager (the report's are loading="lazy", which would leave
+# those below the fold unloaded), then one record per image once every image has settled.
+_IMAGES_JS = """async () => {
+  const imgs = Array.from(document.images);
+  for (const im of imgs) { im.loading = "eager"; }
+  await Promise.all(imgs.map(im => im.decode().catch(() => null)));
+  return imgs.map(im => ({src: im.getAttribute("src"), complete: im.complete,
+                          width: im.naturalWidth}));
+}"""
+_LINKS_JS = """() => Array.from(document.querySelectorAll('a[href^="#"]')).map(a => {
+  const id = decodeURIComponent(a.getAttribute("href").slice(1));
+  return {href: a.getAttribute("href"), found: document.getElementById(id) !== null};
+})"""
+
+
+def _sync_playwright():
+    """playwright's sync API and the browser's path, or a skip (a failure when CI=true: there
+    the browser is installed by .ci/run and playwright by the test extra, so a missing one is a
+    broken CI, not a machine without a browser)."""
+    ci = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        if ci:
+            pytest.fail("CI=true but playwright is not installed (pip install -e '.[test]')")
+        pytest.skip("playwright is not installed (pip install playwright)")
+    browser = shutil.which("chromium")
+    if browser is None:
+        if ci:
+            pytest.fail("CI=true but no chromium on PATH (.ci/run installs Debian's chromium)")
+        pytest.skip("no chromium on PATH (apt-get install chromium)")
+    return sync_playwright, browser
+
+
+def browser_problems(html_path, sync_playwright, executable):
+    """Everything wrong with ``html_path`` as the browser shows it, as a list of messages: an
+    image that did not load (naturalWidth 0), an in-page link ``#id`` with no element of that
+    id, raw Markdown in the rendered text, a console error or an uncaught exception."""
+    problems = []
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=executable, args=["--no-sandbox"])
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.on("console", lambda m: m.type == "error"
+                    and problems.append(f"console error: {m.text}"))
+            page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+            page.goto(pathlib.Path(html_path).resolve().as_uri(), wait_until="load")
+            images = page.evaluate(_IMAGES_JS)
+            if not images:
+                problems.append("no images on the page")
+            for im in images:
+                if not (im["complete"] and im["width"] > 0):
+                    problems.append(f"image did not load: {im['src']}")
+            for link in page.evaluate(_LINKS_JS):
+                if not link["found"]:
+                    problems.append(f"link {link['href']} has no target element")
+            text = page.inner_text("body")
+            for what, rx in _RAW_TEXT:
+                m = rx.search(text)
+                if m:
+                    ctx = text[max(0, m.start() - 40) : m.end() + 40].replace("\n", " ")
+                    problems.append(f"raw Markdown ({what}) in the page text: ...{ctx}...")
+        finally:
+            browser.close()
+    return problems
+
+
+@pytest.mark.slow
+def test_reproduce_in_browser(quick_report, tmp_path):
+    """The quick report in chromium: every image loads, every table-of-contents link lands,
+    no raw Markdown shows and nothing is logged as an error. The same check then has to find
+    each of those faults planted in a copy of the page, so it cannot pass by seeing nothing."""
+    sync_playwright, executable = _sync_playwright()
+    _, out = quick_report
+    assert browser_problems(out / "report.html", sync_playwright, executable) == []
+
+    page = (out / "report.html").read_text()
+    toc = re.search(r'<nav class="toc".*?</nav>', page, flags=re.S)
+    assert toc and 'href="#' in toc.group(0)
+    first_img = re.search(r'<img src="([^"]+)"', page).group(1)
+    broken = (
+        page.replace(f'<img src="{first_img}"', '<img src="figures/no_such_figure.png"', 1)
+        .replace('href="#summary"', 'href="#no-such-section"', 1)
+        .replace("</body>", "<p>**bold** left raw</p>\n"
+                 "<script>console.error('planted'); undefinedFunction();</script>\n</body>", 1)
+    )
+    shutil.copytree(out / "figures", tmp_path / "figures")
+    (tmp_path / "report.html").write_text(broken)
+    found = "\n".join(browser_problems(tmp_path / "report.html", sync_playwright, executable))
+    assert "image did not load: figures/no_such_figure.png" in found, found
+    assert "link #no-such-section has no target element" in found, found
+    assert "raw Markdown ('**')" in found, found
+    assert "console error: planted" in found, found
+    assert "page error:" in found and "undefinedFunction" in found, found
