@@ -228,6 +228,16 @@ def _zero_and_derivative(A, B, C, dA, dB, j_in=0, i_out=0):
     return float(lam[i].real), np.asarray(d)
 
 
+_COMPILED: set = set()  # vehicle structures whose derivative program has been compiled
+
+
+def _structure_key(vehicle):
+    """What the derivative program's compiled form depends on: the tree structure (static
+    options included) and the leaves' shapes and dtypes."""
+    leaves, treedef = jax.tree_util.tree_flatten(vehicle)
+    return (str(treedef), tuple((np.shape(x), str(jnp.result_type(x))) for x in leaves))
+
+
 def _check_model(model):
     from ..models.fpm import PhysicsModel
 
@@ -277,19 +287,25 @@ def sensitivity(model, wrt, *, mach=None, velocity=None, altitude, guess=None,
     n_x = 5 + 2 * model.n_modes
     dt = jnp.result_type(vehicle.m)
     zx, zu = jnp.zeros((n_x,), dt), jnp.zeros((2,), dt)
-    # The derivative program compiles while the trim runs (two threads, one per core; the
-    # compile releases the interpreter lock). Its first call needs only the shapes.
-    pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-    warm = pool.submit(lambda: jax.block_until_ready(
-        _h_jvp(vehicle, zx + 1.0, zu + 0.1, tangents[0], zx, zu)))
+    # The first time for a vehicle structure, the derivative program compiles while the trim
+    # runs (two threads, one per core; the compile releases the interpreter lock). Its first
+    # call needs only the shapes, so it runs on placeholder values.
+    key = _structure_key(vehicle)
+    warm = None
+    if key not in _COMPILED:
+        pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+        warm = pool.submit(lambda: jax.block_until_ready(
+            _h_jvp(vehicle, zx + 1.0, zu + 0.1, tangents[0], zx, zu)))
     try:
         tr = trim(model, mach=mach, velocity=velocity, altitude=altitude, guess=guess,
                   max_steps=max_steps, tol=tol)
     finally:
-        warm_exc = warm.exception()
-        pool.shutdown(wait=True)
-    if warm_exc is not None:
-        raise warm_exc
+        if warm is not None:
+            warm_exc = warm.exception()
+            pool.shutdown(wait=True)
+            if warm_exc is not None:
+                raise warm_exc
+            _COMPILED.add(key)
     if not bool(tr.converged):
         raise ValueError("no sensitivity without a trim: " + tr.message())
     return _from_trim(model, tr, names, tangents, zx, zu)
