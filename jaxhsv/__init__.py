@@ -46,6 +46,7 @@ from .analysis import (
     SweepResult as SweepResult,
     TrimBounds as TrimBounds,
     TrimCode as TrimCode,
+    TrimError as TrimError,
     TrimResult as TrimResult,
     classify_modes as classify_modes,
     linearize as linearize,

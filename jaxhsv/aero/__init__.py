@@ -22,3 +22,24 @@ from ._viscous import (
     skin_friction as skin_friction,
     sutherland_mu as sutherland_mu,
 )
+
+
+__all__ = [
+    "SurfaceState",
+    "chavez_schmidt_integrals",
+    "chavez_schmidt_pressure",
+    "moment",
+    "panel_state",
+    "plume_state",
+    "rotate",
+    "state_from_turn",
+    "piston_increment",
+    "surface_velocity",
+    "gauss_legendre01",
+    "plume_map",
+    "sqrt_map",
+    "eckert_temperature",
+    "panel_skin_friction",
+    "skin_friction",
+    "sutherland_mu",
+]

@@ -19,3 +19,15 @@ from ._us76 import (
     us76 as us76,
     us76_regime as us76_regime,
 )
+
+
+__all__ = [
+    "H_MAX_FT",
+    "H_MIN_FT",
+    "AtmosphereState",
+    "exponential",
+    "geopotential_km",
+    "sutherland",
+    "us76",
+    "us76_regime",
+]

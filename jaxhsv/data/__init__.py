@@ -18,3 +18,19 @@ from .io import (
     load_database as load_database,
     save_database as save_database,
 )
+
+
+__all__ = [
+    "Design",
+    "Variable",
+    "table1",
+    "GenerationReport",
+    "generate",
+    "generate_to_file",
+    "output_fields",
+    "reference_quantities",
+    "Database",
+    "DatabaseError",
+    "load_database",
+    "save_database",
+]

@@ -19,3 +19,22 @@ from ._simulate import (
     simulate as simulate,
     step_input as step_input,
 )
+
+
+__all__ = [
+    "INPUTS",
+    "StateIndex",
+    "eom",
+    "eom_and_forces",
+    "eom_jacobian",
+    "split_state",
+    "state_names",
+    "state_units",
+    "Envelope",
+    "SimCode",
+    "SimulationResult",
+    "describe_sim",
+    "doublet_input",
+    "simulate",
+    "step_input",
+]

@@ -18,3 +18,20 @@ from .terms import (
     parse_term as parse_term,
     term_set as term_set,
 )
+
+
+__all__ = [
+    "CoefficientSet",
+    "compare",
+    "table7_check",
+    "FitError",
+    "fit",
+    "goodness_of_fit",
+    "EXTENDED_TERMS",
+    "FORCES",
+    "PAPER_TERMS",
+    "design_matrix",
+    "paper_terms",
+    "parse_term",
+    "term_set",
+]

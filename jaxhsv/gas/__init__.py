@@ -35,3 +35,30 @@ from ._shocks import (
     oblique_shock as oblique_shock,
 )
 from ._turn import TurnResult as TurnResult, turn as turn
+
+
+__all__ = [
+    "IsentropicRatios",
+    "isentropic",
+    "mach_from_area_ratio",
+    "piston_full",
+    "piston_linear",
+    "Expansion",
+    "expansion",
+    "inverse_prandtl_meyer",
+    "nu_max",
+    "prandtl_meyer",
+    "RayleighRatios",
+    "rayleigh",
+    "rayleigh_mach",
+    "rayleigh_mach_regime",
+    "NormalShock",
+    "ObliqueShock",
+    "deflection_from_wave_angle",
+    "max_deflection",
+    "max_deflection_wave_angle",
+    "normal_shock",
+    "oblique_shock",
+    "TurnResult",
+    "turn",
+]

@@ -29,3 +29,29 @@ from ._paper_units import (
     eta_to_paper as eta_to_paper,
     generalized_mass as generalized_mass,
 )
+
+
+__all__ = [
+    "free_free_roots",
+    "DELTA_TAU_PAPER_DEG",
+    "ETA_TABLE7",
+    "M_TOTAL_PARKER",
+    "OMEGA_PAPER",
+    "Beam",
+    "beam_from_record",
+    "calibrated_beam",
+    "literature_beam",
+    "literature_ei",
+    "load_beam",
+    "mass_distribution",
+    "stiffness_distribution",
+    "total_mass",
+    "Modes",
+    "beam_matrices",
+    "modes",
+    "PAPER_GENERALIZED_MASS",
+    "PAPER_MODE_SIGNS",
+    "eta_from_paper",
+    "eta_to_paper",
+    "generalized_mass",
+]
