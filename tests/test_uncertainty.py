@@ -337,3 +337,14 @@ def test_sample_vehicles_and_stack_checks():
         stack_vehicles([base, with_options(base, viscous=False)])
     with pytest.raises(ValueError, match="mach"):
         vehicle_sweep(s.vehicles, mach=0.5, altitude=ALT)
+
+
+@pytest.mark.slow
+def test_optimised_program_gives_the_same_numbers(sweep):
+    """``optimize=True`` (the batched-program options, another compile) agrees with the LLVM O0
+    program to rounding."""
+    _, batch, res = sweep
+    opt = vehicle_sweep(batch, mach=MACH, altitude=ALT, chunk_size=CHUNK, optimize=True)
+    np.testing.assert_allclose(opt.alpha, res.alpha, rtol=1e-10)
+    np.testing.assert_allclose(opt.poles, res.poles, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(opt.mode_damping, res.mode_damping, rtol=1e-8)

@@ -7,8 +7,10 @@ trim (``_trim_core``'s Levenberg-Marquardt loop, vmapped), the linear model A fr
 own last evaluation (``TrimResult.A``: no second linearisation, so the program holds one copy of
 the model), the eigenvalues with left and right eigenvectors and the mode classification
 (`classify_modes_jax`), all inside jit and vmap. The last chunk is padded, so every chunk runs
-the same compiled program; it is stored on disk like the envelope's (``jaxhsv._aot.exported``
-with the library's batched-program options), so a warm CLI call does not trace it again.
+the same compiled program; it is stored on disk like the envelope's (``jaxhsv._aot.exported``),
+so a warm CLI call does not trace it again. Large sweeps (more than `OPTIMIZE_ABOVE` vehicles)
+compile it with the library's batched-program options; smaller ones with the point programs'
+LLVM O0, whose much shorter compile outweighs its slower run there (``optimize``).
 
 Batched LAPACK and the jaxlib 0.10.2 thread-pool deadlock (docs/performance.md,
 scripts/repro_lapack_deadlock.py): a batched LAPACK kernel can block its worker of the intra-op
@@ -474,7 +476,15 @@ def _sweep_core_impl(vehicles, V, h, lo, hi, solver, max_steps, tol):
     return res, jax.vmap(_classify_eig)(lam, vl, vr)
 
 
+# Two compiled forms of the same program (jaxhsv._xla): the library's batched-program options
+# (XLA's optimisation level: slower to compile, about 3.5x faster to run on CPU) and the point
+# programs' LLVM O0 (about 2.7x faster to compile); `vehicle_sweep` picks by the sweep's size.
 _sweep_core = _aot.exported(_sweep_core_impl, "vehicle_sweep_core", bulk=True)
+_sweep_core_o0 = _aot.exported(_sweep_core_impl, "vehicle_sweep_core_o0", point=True)
+
+#: Sweeps of more vehicles than this compile the optimised program by default (ours: about
+#: where its faster run repays its longer compile, measured on CPU; docs/analysis.md).
+OPTIMIZE_ABOVE = 4096
 
 
 def lapack_calls_ordered(hlo_text: str) -> tuple[int, bool]:
@@ -704,14 +714,15 @@ def _flight_condition(mach, velocity, altitude):
     return float(velocity), h
 
 
-def _fingerprint(leaves, treedef, V, h, lo, hi, solver, max_steps, tol, chunk_size) -> str:
+def _fingerprint(leaves, treedef, V, h, lo, hi, solver, max_steps, tol, chunk_size,
+                 optimized) -> str:
     import jaxhsv
 
     hsh = hashlib.sha256()
     for part in (FORMAT, str(FORMAT_VERSION), jaxhsv.__version__, jax.__version__,
                  str(treedef), repr([float(V), float(h), list(map(float, lo)),
                                      list(map(float, hi)), solver, int(max_steps),
-                                     float(tol), int(chunk_size)])):
+                                     float(tol), int(chunk_size), bool(optimized)])):
         hsh.update(part.encode())
         hsh.update(b"\0")
     for a in leaves:
@@ -796,6 +807,7 @@ def vehicle_sweep(
     resume: bool = False,
     arguments: dict | None = None,
     callback=None,
+    optimize: bool | None = None,
 ) -> SweepResult:
     """Trim, linear model, poles and modes of every vehicle of a batch (module docstring).
 
@@ -817,6 +829,10 @@ def vehicle_sweep(
             compared key by key on resume for a clear message.
         callback: called as ``callback(chunk_index, n_chunks)`` after each computed chunk (and,
             with ``partial_dir``, once it is on disk); raising in it stops the run cleanly.
+        optimize: compile the program with XLA's optimisation (the library's batched-program
+            options: on CPU about 2.7x longer to compile, 3.5x faster to run) instead of LLVM O0
+            (the point programs' options). Default: only for more than `OPTIMIZE_ABOVE`
+            vehicles. Same numbers to rounding either way.
 
     Returns:
         `SweepResult` (NumPy arrays, NaN where a trim failed; ``failures()`` lists them).
@@ -843,19 +859,21 @@ def vehicle_sweep(
     np_flat = [np.asarray(x) if a else x for x, a in zip(flat, is_arr)]
     bounds_ = [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
     Vj, hj = jnp.asarray(V, dt), jnp.asarray(h, dt)
+    optimized = n > OPTIMIZE_ABOVE if optimize is None else bool(optimize)
+    core = _sweep_core if optimized else _sweep_core_o0
 
     def chunk(a, b):
         idx = np.minimum(np.arange(a, a + chunk_size), b - 1)  # pad with the last vehicle
         leaves = [x[idx] if ar else x for x, ar in zip(np_flat, is_arr)]
-        out = _sweep_core(jax.tree_util.tree_unflatten(treedef, leaves), Vj, hj, lo, hi, slv,
-                          max_steps, tol)
+        out = core(jax.tree_util.tree_unflatten(treedef, leaves), Vj, hj, lo, hi, slv,
+                   max_steps, tol)
         return jax.tree_util.tree_map(lambda y: np.asarray(y)[: b - a], out)
 
     fp = None
     pdir = None if partial_dir is None else os.fspath(partial_dir)
     if pdir is not None:
         fp = _fingerprint([x for x, a in zip(np_flat, is_arr) if a], treedef, V, h, lo, hi, slv,
-                          max_steps, tol, chunk_size)
+                          max_steps, tol, chunk_size, optimized)
         manifest = {"format": FORMAT, "format_version": FORMAT_VERSION, "fingerprint": fp,
                     "n_samples": n, "chunk_size": chunk_size, "n_chunks": len(bounds_),
                     "arguments": json.loads(json.dumps(arguments or {}))}

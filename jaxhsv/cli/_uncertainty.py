@@ -14,7 +14,7 @@ def add_parser(subparsers):
         "uncertainty",
         help="trim, poles and modes over N vehicles sampled within +-PCT %% of parameters",
         description=(
-            "Sample N vehicles, each --vary NAME=PCT parameter uniform within +-PCT %% of the "
+            "Sample N vehicles, each --vary NAME=PCT parameter uniform within +-PCT % of the "
             "base vehicle's value (--vehicle, --set), and trim, linearise and classify the modes "
             "of every one at one flight condition in compiled chunks (jaxhsv.analysis."
             "vehicle_sweep). Reports the short-period unstable root, the phugoid's real part, "

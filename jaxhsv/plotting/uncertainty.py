@@ -1,9 +1,10 @@
 """Figure of an uncertainty sweep (``jaxhsv uncertainty --plot``; docs/analysis.md).
 
 Panels: the poles of every trimmed sample on the s-plane, coloured by mode, the nominal vehicle's
-poles marked (a full view and a zoom on the rigid-body roots near the origin); histograms of the
-short-period unstable root, the phugoid's real part, the altitude root and the first flexible
-mode's frequency and damping, the nominal value as a vertical line.
+poles marked (a full view and a zoom on the phugoid and altitude roots near the origin);
+histograms of the short-period unstable root, the phugoid's real part, the altitude root, the
+first flexible mode's frequency and damping and the second's frequency, the nominal value as a
+vertical line.
 """
 
 import numpy as np
@@ -36,25 +37,25 @@ def plot_uncertainty(result, path, *, nominal=None, names=(), title=None):
     nom_p = None
     if nominal is not None and bool(np.asarray(nominal.converged)[0]):
         nom_p = np.asarray(nominal.poles)[0]
-    rigid = [k for k, n in enumerate(result.mode_names) if not n.startswith("flex")]
+    slow = [k for k, n in enumerate(result.mode_names) if n in ("phugoid", "altitude")]
     for ax, zoom in ((axes[0, 0], False), (axes[0, 1], True)):
         for k, name in enumerate(result.mode_names):
             sel = M == k
-            if zoom and k not in rigid:
+            if zoom and k not in slow:
                 continue
             ax.scatter(P[sel].real, P[sel].imag, s=10, alpha=0.5, color=_COLOURS[k % 8],
                        label=name.replace("_", " "), edgecolors="none")
         if nom_p is not None:
             q = nom_p
             if zoom:
-                q = q[np.isin(np.asarray(nominal.pole_mode)[0], rigid)]
+                q = q[np.isin(np.asarray(nominal.pole_mode)[0], slow)]
             ax.scatter(q.real, q.imag, marker="x", s=40, linewidths=1.0, color="k",
                        label="nominal", zorder=5)
         ax.axvline(0.0, color="0.5", lw=0.8)
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.set_xlabel("Re λ [1/s]")
         ax.set_ylabel("Im λ [rad/s]")
-        ax.set_title("rigid-body roots (zoom)" if zoom else
+        ax.set_title("phugoid and altitude roots (zoom)" if zoom else
                      f"poles of {int(ok.sum())} trimmed samples", fontsize=10)
         ax.legend(fontsize=7, markerscale=2, loc="best")
     q = result.quantities()
@@ -80,6 +81,7 @@ def plot_uncertainty(result, path, *, nominal=None, names=(), title=None):
             ax.legend(fontsize=7)
         ax.set_title(label, fontsize=10)
         ax.set_ylabel("samples")
+        ax.tick_params(axis="x", labelrotation=30)
     head = f"{result.n_converged} of {result.n_samples} samples trimmed"
     if names:
         head += " (varied: " + ", ".join(names) + ")"
