@@ -19,7 +19,7 @@ running at once can take every worker and hang. This program therefore makes exa
 batched LAPACK call: the model of each vehicle is built one vehicle at a time (``lax.map``; the
 beam's modes need a solve, a Cholesky, triangular solves and an ``eigh``, unbatched there), the
 trim loop has no LAPACK call, and A's eigen-decomposition is one unbatched ``geev`` per vehicle
-(``lax.map``, microseconds each). The one batched call left is the SVD of the trim's condition
+(``lax.map``, small beside the trim). The one batched call left is the SVD of the trim's condition
 number (``TrimResult.cond``), alone, so it cannot wait on a pool that other batched calls hold.
 (An ``optimization_barrier`` does not order two calls: XLA:CPU removes the barrier before it
 schedules the program.) ``lapack_calls_ordered`` checks a compiled program for this (tested).
@@ -477,8 +477,8 @@ def _sweep_core_impl(vehicles, V, h, lo, hi, solver, max_steps, tol):
 
 
 # Two compiled forms of the same program (jaxhsv._xla): the library's batched-program options
-# (XLA's optimisation level: slower to compile, about 3.5x faster to run on CPU) and the point
-# programs' LLVM O0 (about 2.7x faster to compile); `vehicle_sweep` picks by the sweep's size.
+# (XLA's optimisation level: slower to compile, faster to run on CPU) and the point programs'
+# LLVM O0 (faster to compile); `vehicle_sweep` picks by the sweep's size (docs/analysis.md).
 _sweep_core = _aot.exported(_sweep_core_impl, "vehicle_sweep_core", bulk=True)
 _sweep_core_o0 = _aot.exported(_sweep_core_impl, "vehicle_sweep_core_o0", point=True)
 
@@ -830,8 +830,8 @@ def vehicle_sweep(
         callback: called as ``callback(chunk_index, n_chunks)`` after each computed chunk (and,
             with ``partial_dir``, once it is on disk); raising in it stops the run cleanly.
         optimize: compile the program with XLA's optimisation (the library's batched-program
-            options: on CPU about 2.7x longer to compile, 3.5x faster to run) instead of LLVM O0
-            (the point programs' options). Default: only for more than `OPTIMIZE_ABOVE`
+            options: on CPU longer to compile, faster to run; docs/analysis.md) instead of LLVM
+            O0 (the point programs' options). Default: only for more than `OPTIMIZE_ABOVE`
             vehicles. Same numbers to rounding either way.
 
     Returns:
