@@ -411,12 +411,12 @@ def to_python_control(ss: StateSpace):
     """The linear model as a ``control.StateSpace`` (python-control, optional dependency).
 
     Raises:
-        ImportError: if python-control is not installed (``pip install control``).
+        ImportError: if python-control is not installed; the message names the package and
+            the install line (``pip install 'jaxhsv[control]'``).
     """
-    try:
-        import control
-    except ImportError as exc:  # pragma: no cover
-        raise ImportError("to_python_control needs python-control: pip install control") from exc
+    from .._deps import require
+
+    control = require("control", "to_python_control (python-control)")
     return control.ss(np.asarray(ss.A, float), np.asarray(ss.B, float),
                       np.asarray(ss.C, float), np.asarray(ss.D, float),
                       states=list(ss.states), inputs=list(ss.inputs), outputs=list(ss.outputs))

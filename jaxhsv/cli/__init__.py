@@ -77,6 +77,13 @@ def main(argv=None) -> int:
     except ValueError as exc:  # bad user input: clear message, no traceback
         print(f"jaxhsv {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except ImportError as exc:  # a missing package: its name and install line, no traceback
+        from .._deps import MissingDependencyError
+
+        if not isinstance(exc, MissingDependencyError):
+            raise
+        print(f"jaxhsv {args.command}: error: {exc}", file=sys.stderr)
+        return 1
 
 
 def _distributed_active() -> bool:

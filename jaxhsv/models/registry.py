@@ -8,6 +8,7 @@ physics-based model), ``fitted-com-extended`` (the extended term set, trim-ancho
 import importlib
 import os
 
+from .._deps import dependency_error
 from .base import AbstractModel
 
 
@@ -44,6 +45,8 @@ def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
     Raises:
         ValueError: unknown name or vehicle, or the model's module/data is not available (the
             message says which and why).
+        ImportError: a third-party package the model needs is missing (the message names it
+            and the ``pip install`` line).
     """
     if name not in MODEL_NAMES:
         raise ValueError(f"model={name!r} is not one of {list(MODEL_NAMES)}")
@@ -65,5 +68,11 @@ def get_model(name: str, vehicle="calibrated", coeffs=None) -> AbstractModel:
         if name == "fitted-com-extended":
             return com.fitted_com(com.FITTED_EXTENDED_COEFFICIENTS_PATH)
         return com.fitted_com(coeffs)
-    except (ImportError, AttributeError, FileNotFoundError) as exc:
+    except ImportError as exc:
+        # a third-party package behind the model is missing: say which, and how to install it
+        err = dependency_error(exc, f"model {name!r}")
+        if err is not None:
+            raise err from exc
+        raise ValueError(f"model {name!r} is not available in this installation: {exc}") from exc
+    except (AttributeError, FileNotFoundError) as exc:
         raise ValueError(f"model {name!r} is not available in this installation: {exc}") from exc
