@@ -109,6 +109,12 @@ def machine_info():
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
     }
     try:
+        # 1-minute load average when the info is taken (``save``: after the topic's rows ran);
+        # on a shared machine timings grow with it, so docs/performance.md prints it
+        info["load_avg_1min"] = os.getloadavg()[0]
+    except OSError:  # pragma: no cover
+        pass
+    try:
         import jaxhsv
 
         info["jaxhsv_xla_flags_applied"] = jaxhsv.compile_flags_applied()

@@ -4,9 +4,11 @@ Reports compile time apart from run time, points/s, the ratio against a Python l
 jitted single-point function (a few hundred calls timed and scaled to the batch; best of the
 same number of passes after a warm-up as the batched side), XLA's FLOP
 count per point and the achieved fraction of this machine's measured peak (a large f64/f32
-matmul timed in the same run). Target (issue 4): >= 1e5 points/s in f64 on 2 cores, compile
-<= 10 s; each row carries ``meets_target`` (f32 rows: the compile part only). Issue 10 asks for
->= 3e5 points/s and <= 20 kFLOP per point (f64); ``issue10_met`` says whether both hold.
+matmul timed in the same run). Targets: the single ``jit(vmap)`` rows >= 1e5 points/s in f64 on
+2 cores and compile <= 10 s, the chunked f64 rows >= 3e5 points/s; each row carries
+``meets_target`` (f32 rows: the compile part only). The throughput target of the model is
+>= 3e5 points/s and <= 20 kFLOP per point (f64); ``meets_throughput_target`` says whether both
+hold.
 
 Two ways to batch, both timed: ``fpm_<dtype>_n<N>`` is one ``jit(vmap(forces))`` program over
 10^5-point arrays (the 10^6 batch as ten such calls), ``fpm_chunked_<dtype>_n<N>`` is
@@ -112,7 +114,7 @@ def run(quick: bool = False):
             else:
                 target, met = "compile<=10 s", c_s <= 10.0
             fpp = flops_chunk / nb
-            issue10 = bool(dtype == np.float64 and n / t >= 3e5 and fpp <= 2e4)
+            meets_tp = bool(dtype == np.float64 and n / t >= 3e5 and fpp <= 2e4)
             rows.append(_harness.record(
                 f"fpm_{np.dtype(dtype).name}_n{n}", n=n, run_s=t, compile_s=c_s,
                 baseline_name=f"python loop of jitted single point ({nloop} calls, best of "
@@ -125,7 +127,7 @@ def run(quick: bool = False):
                        "achieved_flops_per_s": fpp * n / t,
                        "peak_matmul_flops_per_s": peak,
                        "fraction_of_peak": fpp * n / t / peak,
-                       "valid_in_first_chunk": valid, "issue10_met": issue10}))
+                       "valid_in_first_chunk": valid, "meets_throughput_target": meets_tp}))
             # the same batch through chunked_vmap: one program for the whole batch
             t0 = time.perf_counter()
             comp_c = jax.jit(chunked_vmap(one, (None, 0))).lower(mdl, xs).compile()
@@ -137,19 +139,19 @@ def run(quick: bool = False):
             got = comp_c(mdl, xs)[0][:nb]
             scale = np.nanmax(np.abs(np.asarray(ref)), axis=0)
             diff = float(np.nanmax(np.abs(np.asarray(got) - np.asarray(ref)) / scale))
-            issue10 = bool(dtype == np.float64 and n / tc >= 3e5 and fpp <= 2e4)
+            meets_tp = bool(dtype == np.float64 and n / tc >= 3e5 and fpp <= 2e4)
             rows.append(_harness.record(
                 f"fpm_chunked_{np.dtype(dtype).name}_n{n}", n=n, run_s=tc, compile_s=cc_s,
                 baseline_name=f"one jit(vmap) per {nb} points (the row above, same run)",
-                baseline_s=t, target=">=3e5 pts/s f64 (issue 10)" if dtype == np.float64
-                else "compile<=10 s", meets_target=issue10 if dtype == np.float64
+                baseline_s=t, target=">=3e5 pts/s f64, <=20 kFLOP/point" if dtype == np.float64
+                else "compile<=10 s", meets_target=meets_tp if dtype == np.float64
                 else cc_s <= 10.0,
                 extra={"dtype": np.dtype(dtype).name, "chunk_size": DEFAULT_CHUNK,
                        "flops_per_point": fpp, "achieved_flops_per_s": fpp * n / tc,
                        "peak_matmul_flops_per_s": peak,
                        "fraction_of_peak": fpp * n / tc / peak,
                        "max_diff_to_vmap_over_column_scale": diff,
-                       "issue10_met": issue10}))
+                       "meets_throughput_target": meets_tp}))
     return rows
 
 
