@@ -18,7 +18,7 @@ if _cache.lower() == "off":
 else:
     os.environ.setdefault("JAXHSV_CACHE_DIR", _cache)  # read by the CLI (jaxhsv.cli)
 
-# LLVM O0 for every program the suite compiles (issue 10): most of XLA:CPU's compile time is
+# LLVM O0 for every program the suite compiles: most of XLA:CPU's compile time is
 # LLVM optimising the fused kernels, and the suite is compile-bound. The library already compiles
 # its point programs this way (jaxhsv._xla.point_options); this extends it to the tests' own
 # jits, the vmapped and batched programs and the CLI subprocesses (they inherit XLA_FLAGS). The
@@ -49,10 +49,10 @@ if _cache.lower() != "off":
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
 
-# Heaviest first (issue 10: `make test` runs every test in one pytest-xdist session). xdist hands
+# Heaviest first (`make test` runs every test in one pytest-xdist run). xdist hands
 # out work in collection order, so a 60-100 s test collected last leaves the other worker idle
 # for its whole run; started first, it overlaps with the many short tests. Prefixes of node ids,
-# roughly in decreasing cost measured on the 2-core machine (pytest --durations, 2026-12-17).
+# roughly in decreasing cost measured on the 2-core machine (pytest --durations).
 HEAVY_FIRST = (
     "tests/test_reproduce.py",
     "tests/test_distributed.py::test_fpm_envelope",
@@ -85,7 +85,7 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=rank)  # stable: the order within each rank is pytest's own
 
 
-# Opt-in compile profile of the suite (issue 10): JAXHSV_TEST_COMPILE_LOG=DIR makes every pytest
+# Opt-in compile profile of the suite: JAXHSV_TEST_COMPILE_LOG=DIR makes every pytest
 # process append one JSON line per JAX tracing / lowering / XLA compile event (function name,
 # seconds, the test that caused it) to DIR/compile-<pid>.jsonl; `python -m tests.compile_profile
 # DIR` tables them per test and per function. CLI subprocesses are not covered (their time is in

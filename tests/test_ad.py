@@ -1,4 +1,4 @@
-"""jaxhsv._ad.jacfwd_columns: the forward-mode Jacobian one column per loop iteration (issue 10)
+"""jaxhsv._ad.jacfwd_columns: the forward-mode Jacobian one column per loop iteration
 equals jax.jacfwd, and composes with jit, vmap, forward and reverse mode."""
 
 import jax

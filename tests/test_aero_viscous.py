@@ -1,5 +1,5 @@
-"""Skin friction: the per-panel factorisation used by the physics model (issue 10) against the
-per-node reference formula of SPEC 6.3."""
+"""Skin friction: the per-panel factorisation used by the physics model against the
+per-node reference formula of docs/contract.md §6.3."""
 
 import jax
 import jax.numpy as jnp

@@ -1,4 +1,4 @@
-"""CLI: jaxhsv trim / linearize / simulate (in-process, Parker's COM; issue 5 JSON keys)."""
+"""CLI: jaxhsv trim / linearize / simulate (in-process, Parker's COM; the JSON keys)."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""linearize_envelope and its files (issue 12 item 1), on Parker's COM (cheap; the physics-based
+"""linearize_envelope and its files, on Parker's COM (cheap; the physics-based
 model's envelope is tested through the CLI in test_envelope_cli.py)."""
 
 import json

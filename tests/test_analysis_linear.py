@@ -1,4 +1,4 @@
-"""Linearisation, poles, zeros and modes (SPEC section 10) on Parker's rigid COM."""
+"""Linearisation, poles, zeros and modes (docs/contract.md §10) on Parker's rigid COM."""
 
 import control
 import jax.numpy as jnp
@@ -29,7 +29,7 @@ def setup():
 
 
 def test_short_period_poles(setup):
-    # Parker et al. (2007) / issue 5: short period approximately +1.69 and -1.76 rad/s.
+    # Parker et al. (2007): short period approximately +1.69 and -1.76 rad/s.
     _, _, ss = setup
     p = poles(ss)
     real = np.sort(p[np.abs(p.imag) < 1e-9].real)
@@ -39,7 +39,7 @@ def test_short_period_poles(setup):
 
 
 def test_rhp_zero_flight_path_and_altitude(setup):
-    # Right-half-plane zero of gamma (and h) from delta_e near +3.5 rad/s (issue 5).
+    # Right-half-plane zero of gamma (and h) from delta_e near +3.5 rad/s (Parker et al. 2007).
     _, _, ss = setup
     for out in ("gamma", "h"):
         z = transmission_zeros(ss, "delta_e", out)
@@ -85,8 +85,8 @@ def test_classify_modes(setup):
     modes = {md.name: md for md in classify_modes(ss)}
     assert set(modes) == {"short_period", "phugoid", "altitude"}
     sp = modes["short_period"]
-    # Parker et al. (2007) publish the short period as +1.69 and -1.76 rad/s (two decimals; issue
-    # 5, SPEC section 9): agreement to half a unit in the last published digit.
+    # Parker et al. (2007) publish the short period as +1.69 and -1.76 rad/s (two decimals;
+    # docs/contract.md §9): agreement to half a unit in the last published digit.
     assert sorted(e.real for e in sp.eigenvalues) == pytest.approx([-1.76, 1.69], abs=5e-3)
     assert all(abs(e.imag) < 1e-9 for e in sp.eigenvalues)  # a real pair, not an oscillation
     assert not sp.stable and {s for s, _ in sp.dominant_states} == {"alpha", "Q"}
@@ -142,7 +142,7 @@ def test_sort_roots_is_stable_under_last_bit_differences_in_a_pair():
 
 def test_fd_check_from_the_kernel_equals_the_traced_program(setup):
     """check=True with concrete inputs takes its central differences from the shared compiled
-    kernel (no second program, issue 10); the traced path (one vmapped program, used under
+    kernel (no second program); the traced path (one vmapped program, used under
     transformations) gives the same number to rounding, and a wrong A is caught by both."""
     import jax
 

@@ -1,4 +1,5 @@
-"""Trim (SPEC section 10) validated on Parker's rigid COM (fully known, SPEC section 9)."""
+"""Trim (docs/contract.md §10) validated on Parker's rigid COM (fully known, docs/contract.md
+§9)."""
 
 import equinox as eqx
 import jax
@@ -14,7 +15,7 @@ from jaxhsv.units import DEG
 
 
 V0, H0 = 7702.0808, 85000.0
-# Parker et al. (2007) published trim at this condition (issue 5 / SPEC section 10).
+# Parker et al. (2007) published trim at this condition (docs/contract.md §10).
 PUBLISHED = dict(alpha=1.6443 * DEG, delta_e=12.539 * DEG, phi=0.26807)
 
 

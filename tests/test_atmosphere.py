@@ -1,7 +1,7 @@
-"""Tests of jaxhsv.atmosphere: US76 (SPEC section 2), Parker's exponential model, Sutherland.
+"""Tests of jaxhsv.atmosphere: US76 (docs/contract.md §2), Parker's exponential model, Sutherland.
 
 References used:
-- SPEC section 2 check values at 85,000 ft.
+- docs/contract.md §2 check values at 85,000 ft.
 - USSA-1976 layer-base pressures by geopotential altitude, as checked to rel 1e-5 in
   AeroSandbox's test suite (anchors section 16 I): 101325.0, 22632.06, 5474.889, 868.0187,
   110.9063, 66.93887, 3.956420 Pa at H = 0, 11, 20, 32, 47, 51, 71 km'.
@@ -49,7 +49,7 @@ def si(s):
 
 
 def test_spec_check_values_85kft():
-    # SPEC section 2 check values at 85,000 ft (5 significant digits)
+    # docs/contract.md §2 check values at 85,000 ft (5 significant digits)
     s = us76(85000.0)
     np.testing.assert_allclose(s.rho, 6.7434e-5, rtol=1e-4)
     np.testing.assert_allclose(s.a, 980.95, rtol=1e-5)
@@ -80,8 +80,9 @@ def test_pdas_table_points():
 
 def test_against_ambiance_below_80km():
     # ICAO 1993 == US76 below 80 km. Differences come only from ICAO's M0 = 28.96442 (ours,
-    # SPEC: 28.9644), at most ~9e-6 in p at 71-80 km, so the 1e-5 requirement holds with ~10 %
-    # margin. Breakpoints, midpoints, negative altitude and a random grid, all in one call.
+    # docs/contract.md §2: 28.9644), at most ~9e-6 in p at 71-80 km, so the 1e-5 requirement
+    # holds with ~10 % margin. Breakpoints, midpoints, negative altitude and a random grid, all in
+    # one call.
     H_bp = LAYER_H_KM[:-1]
     H_mid = 0.5 * (LAYER_H_KM[:-1] + LAYER_H_KM[1:])
     rng = np.random.default_rng(1976)
@@ -101,13 +102,13 @@ def test_against_ambiance_below_80km():
     np.testing.assert_allclose(ours["p"], ref.pressure, rtol=1e-5)
     np.testing.assert_allclose(ours["rho"], ref.density, rtol=1e-5)
     np.testing.assert_allclose(ours["a"], ref.speed_of_sound, rtol=1e-6)
-    # Sutherland constants of SPEC section 1 (1.716e-5 Pa s at 273.15 K) versus the US76
+    # Sutherland constants of docs/contract.md §1 (1.716e-5 Pa s at 273.15 K) versus the US76
     # beta = 1.458e-6: 3e-5 apart, a documented choice
     np.testing.assert_allclose(ours["mu"], ref.dynamic_viscosity, rtol=5e-5)
 
 
 def test_geopotential_conversion():
-    # H = r0 z/(r0 + z), r0 = 6356.766 km = 20,855,531 ft (SPEC section 2)
+    # H = r0 z/(r0 + z), r0 = 6356.766 km = 20,855,531 ft (docs/contract.md §2)
     z_ft = np.array([-16000.0, 0.0, 85000.0, 282000.0])
     z_km = z_ft * u.FT_TO_M / 1000.0
     np.testing.assert_allclose(geopotential_km(z_ft), R0_KM * z_km / (R0_KM + z_km), rtol=1e-14)
@@ -204,7 +205,7 @@ def test_out_of_range_raises_and_flags():
 
 
 def test_exponential_parker():
-    # SPEC section 2 [parker]: rho0 = 6.7429e-5 slug/ft^3, h0 = 85,000 ft, hs = 21,358.8 ft
+    # docs/contract.md §2 [parker]: rho0 = 6.7429e-5 slug/ft^3, h0 = 85,000 ft, hs = 21,358.8 ft
     np.testing.assert_allclose(exponential(85000.0), 6.7429e-5, rtol=1e-14)
     np.testing.assert_allclose(exponential(85000.0 + 21358.8), 6.7429e-5 / np.e, rtol=1e-14)
     np.testing.assert_allclose(jax.grad(exponential)(85000.0), -6.7429e-5 / 21358.8, rtol=1e-12)

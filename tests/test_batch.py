@@ -1,5 +1,5 @@
 """jaxhsv.chunked_vmap: the same results as jax.vmap for any batch length, derivatives included,
-and clear errors (issue 10)."""
+and clear errors."""
 
 import jax
 import jax.numpy as jnp

@@ -1,4 +1,4 @@
-"""Table-driven bad input across the CLI sub-commands (issue 12 item 3): every file option given
+"""Table-driven bad input across the CLI sub-commands: every file option given
 a missing and a malformed file, every number option an out-of-range or non-finite value. Each
 must exit non-zero with one clear line (argparse usage errors: a usage block and then one
 'error:' line), no traceback, and leave no file behind.

@@ -1,4 +1,4 @@
-"""Multi-process generation on jax.distributed (issue 12 item 2): several local processes give
+"""Multi-process generation on jax.distributed: several local processes give
 the arrays of one process; a SIGKILLed worker makes the run fail with one line within a bounded
 time, and --resume then gives the same arrays again; chunked envelopes equal one call.
 
@@ -341,7 +341,7 @@ def test_fpm_envelope_two_local_processes_equal_one_and_jaxhsv_trim(tmp_path):
     # Chunked == one call is checked to rounding on Parker's COM
     # (test_chunked_envelope_equals_one_call_to_rounding); here one chunked run against the same
     # chunks from two processes, and the CLI trim, so the physics model's envelope programs
-    # compile once (issue 10: the unchunked run was a third compile, ~25 s).
+    # compile once (an unchunked run would be a third compile of the envelope programs).
     one, two = (tmp_path / f"{n}.npz" for n in ("one", "two"))
     args = [
         "envelope",

@@ -1,4 +1,5 @@
-"""Equations of motion (SPEC section 8) and differentiable rollouts (SPEC section 10)."""
+"""Equations of motion (docs/contract.md §8) and differentiable rollouts (docs/contract.md
+§10)."""
 
 import diffrax
 import equinox as eqx
@@ -233,7 +234,7 @@ def test_rollout_gradient_vs_fd_and_explicit_adjoint(parker_trim):
 
 @pytest.mark.parametrize("dtype", [jnp.float64, jnp.float32])
 def test_fixed_step_rollout_takes_diffrax_steps(parker_trim, dtype):
-    """The default fixed-step rollout (a lax.scan over the solver's own step, issue 10) against
+    """The default fixed-step rollout (a lax.scan over the solver's own step) against
     diffrax.diffeqsolve on the same vector field with the states saved at its steps: the same
     step times and states (to rounding; bitwise on the machine it was written on). Saved
     points that do not fall on steps (n_save - 1 not dividing the step count) go through

@@ -1,4 +1,4 @@
-"""scripts/eigen_sensitivity.py (issue 11 item 4): eigenvalue sensitivities through the trim by
+"""scripts/eigen_sensitivity.py: eigenvalue sensitivities through the trim by
 AD equal central differences of re-solved trims and re-computed eigenvalues."""
 
 import importlib.util

@@ -1,4 +1,4 @@
-"""CLI: jaxhsv envelope (issue 12 item 1): JSON keys, files, equality with `jaxhsv trim` at the
+"""CLI: jaxhsv envelope: JSON keys, files, equality with `jaxhsv trim` at the
 grid point, and bad input (exit 2, one clear line, no file left behind)."""
 
 import json
@@ -118,7 +118,7 @@ def test_fpm_envelope_table7_point_equals_jaxhsv_trim(capsys, tmp_path):
     second Mach row: equal to `jaxhsv trim` there; the paper's section 4 findings hold.
     One altitude per chunk: the (2 Mach x 1 altitude) envelope programs are the ones
     tests/test_distributed.py compiles, so this test loads them instead of compiling a 2 x 2
-    pair of its own (issue 10: about 40 s of the suite)."""
+    pair of its own (one more envelope compile in the suite)."""
     out = tmp_path / "fpm.npz"
     rc, so, _ = _run(capsys, ["envelope", "--model", "fpm", "--mach", "7.5", "8",
                               "--altitude-ft", "85000", "90000", "--grid", "2", "2", "--out",

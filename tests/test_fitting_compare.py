@@ -27,7 +27,7 @@ def test_compare_side_by_side():
 
 
 def test_paper_com_far_from_trim_at_table7():
-    # SPEC section 9: the printed thrust table gives C_T ~ -547 at Table 7, so the paper COM
+    # docs/contract.md §9: the printed thrust table gives C_T ~ -547 at Table 7, so the paper COM
     # decelerates violently there: Vdot = (T cos(alpha) - D)/m with T ~ -1.9e7 lbf/ft
     r = table7_check({"paper-com": paper_com()}, trim=False)
     vdot = r["paper-com"]["xdot_at_table7"][0]
@@ -41,6 +41,6 @@ def test_fitted_com_trims_near_table7():
 
     r = table7_check({"fitted-com": fitted_com()})["fitted-com"]
     assert r["trim"]["result"] == 0, r["trim"]
-    # The shipped fitted COM trims at alpha 0.6032 deg (docs/data.md; the FPM at 0.5758, issue 11
-    # item 5): pinned to 0.05 deg, so a sign flip or a regenerated fit that moved is caught.
+    # The shipped fitted COM trims at alpha 0.6032 deg (docs/data.md; the FPM at
+    # 0.5758): pinned to 0.05 deg, so a sign flip or a regenerated fit that moved is caught.
     assert abs(r["trim"]["alpha_deg"] - 0.6032) < 0.05 and r["poles"] is not None

@@ -1,4 +1,4 @@
-"""The extended COM fit (issue 11 item 5): term set, trim-consistency anchors, the shipped set,
+"""The extended COM fit: term set, trim-consistency anchors, the shipped set,
 ``jaxhsv fit --terms extended``.
 
 The physics-model database here is small (2,500 samples, about 2,100 valid) so the file stays
@@ -84,7 +84,7 @@ def test_anchor_is_reproduced_and_default_unchanged():
 
 
 def test_extended_heldout_r2_on_a_small_database(small_db):
-    # issue 11 item 5: every held-out R^2 >= 0.9 with the extended set (eq. 30: C_N2 ~0.57)
+    # every held-out R^2 >= 0.9 with the extended set (eq. 30: C_N2 ~0.57)
     _, db = small_db
     cs = fit(db, term_set("extended"), method="lstsq", holdout=0.2, seed=0)
     r2 = {f: cs.stats[f]["test"]["r2"] for f in cs.forces}
@@ -105,7 +105,7 @@ def test_shipped_extended_set():
 
 
 def test_extended_com_trims_at_the_fpm_trim(fpm):
-    # issue 11 item 5: the extended COM's Table 7 trim within 1 % of the FPM's (alpha, delta_e,
+    # the extended COM's Table 7 trim within 1 % of the FPM's (alpha, delta_e,
     # phi); the trim-consistency term makes it much closer. The eq. 30 fit is 5-14 % off.
     t_fpm = trim(fpm, mach=8.0, altitude=85000.0)
     com = get_model("fitted-com-extended")

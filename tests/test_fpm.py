@@ -1,4 +1,4 @@
-"""The physics-based model (issue 4): reductions, hand checks, virtual work, trends, gradients,
+"""The physics-based model: reductions, hand checks, virtual work, trends, gradients,
 vmap, dtypes and bad inputs. Few compilations: one jitted function per option set, module-scoped.
 """
 
@@ -22,7 +22,7 @@ from jaxhsv.vehicle import geometry, literature_vehicle, with_options
 
 D = units.DEG
 H = 85000.0
-A85 = 980.95  # ft/s, SPEC section 2 check value at 85,000 ft
+A85 = 980.95  # ft/s, docs/contract.md §2 check value at 85,000 ft
 V8 = 8.0 * 980.9495  # Mach 8 (a from our us76 at 85 kft rounds to 980.95)
 TRIM = dict(alpha=0.5758 * D, delta_e=7.9968 * D, phi=0.51914)  # paper Table 7
 ETA7 = np.array([-0.15266, -0.013716, -0.0019934])  # paper Table 7
@@ -369,7 +369,7 @@ S_OUT = np.array([1e5, 1e5, 1e5, 1e6, 1e4, 1e4, 1e4])
 
 
 # One worker for the five points: the module's Jacobian program (about 20 s of compile) is then
-# compiled once, not once on each xdist worker (issue 10, tests/compile_profile.py).
+# compiled once, not once on each xdist worker (tests/compile_profile.py).
 @pytest.mark.xdist_group("fpm_forces_jacobian")
 @pytest.mark.parametrize("point", [
     "random1", "random2", "upper_switch", "elevator_switch", "near_choking"])
@@ -427,8 +427,8 @@ def test_float32_in_float32_out(model, single):
 
 
 def test_python_scalars_and_tuples_do_not_recompile_the_forces(model, count_traces):
-    """equinox.filter_jit holds a Python float static: before issue 10's fix every new value of
-    a float argument (Q=0.0, alpha=0.02, ...) traced and compiled the whole model again. The
+    """equinox.filter_jit holds a Python float static, so without the conversion every new value
+    of a float argument (Q=0.0, alpha=0.02, ...) would trace and compile the whole model again. The
     public forces() makes them strongly typed arrays, so they share one program with array
     inputs, and the numbers are those of the array call, bit for bit."""
     with count_traces("_forces_core") as traces:
@@ -474,7 +474,7 @@ def test_gradients_wrt_vehicle_parameters(veh):
         return jnp.dot(w, _outputs(PhysicsModel(v).forces(*unpack(jnp.asarray(x)))))
 
     # One program for the gradient and the finite differences' values (value_and_grad): a
-    # separate forward program was a second compile of the model and its precompute (issue 10).
+    # separate forward program would be a second compile of the model and its precompute.
     vg = eqx.filter_jit(eqx.filter_value_and_grad(scalar))
     g = vg(veh)[1]
     leaves = jax.tree_util.tree_leaves(eqx.filter(g, eqx.is_inexact_array))
@@ -485,7 +485,7 @@ def test_gradients_wrt_vehicle_parameters(veh):
                     ("A_n", 1e-5), ("h_thrust", 1e-3), ("L_f", 1e-4)):
         def at(val, name=name):
             # the leaf's own dtype: a weakly typed jnp.asarray(float) is a new jit signature,
-            # one more compile of the whole model per parameter (issue 10)
+            # one more compile of the whole model per parameter
             v = eqx.tree_at(lambda t: getattr(t, name), veh,
                             jnp.asarray(val, getattr(veh, name).dtype))
             if name == "L_f":  # keep the outline closed: move L_a with it

@@ -1,4 +1,4 @@
-"""``jaxhsv forces`` CLI (issue 4)."""
+"""``jaxhsv forces`` CLI."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""Golden outputs of the physics-based model (issue 10: "results must not change").
+"""Golden outputs of the physics-based model (restructured code must not change the results).
 
 ``tests/data/golden_fpm.npz`` was written by ``scripts/freeze_golden.py`` with the code *before*
 the restructuring (commit 9070b43): forces, moment, N, the regime codes and every extra at 116
@@ -38,7 +38,7 @@ HERE = os.path.join(os.path.dirname(__file__), "data")
 OLD = np.load(os.path.join(HERE, "golden_fpm.npz"))
 REFINED = np.load(os.path.join(HERE, "golden_fpm_cheb96.npz"))
 INPUTS = ("V", "h", "alpha", "Q", "eta", "eta_dot", "delta_e", "phi")
-RTOL = 1e-10  # issue 10
+RTOL = 1e-10  # restructuring and kernel changes may move results by rounding only
 
 # Quantities that carry the old 48-term mode table's truncation error (module docstring).
 TABLE_SENSITIVE = {"f_N", "x_Fx_unsteady", "x_Fz_unsteady", "x_M_unsteady"}

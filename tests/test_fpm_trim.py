@@ -1,4 +1,4 @@
-"""The physics-based model's trim at Table 7, in the fast suite (issue 10).
+"""The physics-based model's trim at Table 7, in the fast suite.
 
 Independent checks: the equations of motion evaluated at the returned point are in equilibrium
 (a residual the solver did not report), the linearisation's A and B equal a central-difference
@@ -74,7 +74,7 @@ def test_trim_derivative_vs_resolved_trims(vehicle, model, tr):
 def test_force_balance_at_trim(model, tr):
     """Level flight from the forces themselves (not the solver's residual): thrust along the
     flight path equals the drag, lift plus the thrust's normal part carries the weight, and the
-    moment about the CG vanishes (SPEC section 8 at gamma = Q = 0)."""
+    moment about the CG vanishes (docs/contract.md §8 at gamma = Q = 0)."""
     f = model.forces(tr.V, tr.h, tr.alpha, 0.0, tr.eta, jnp.zeros(3), tr.delta_e, tr.phi)
     a = float(tr.alpha)
     W = float(model.mass) * units.G0

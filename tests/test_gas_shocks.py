@@ -1,4 +1,4 @@
-"""Normal and oblique shocks, maximum deflection (jaxhsv.gas, SPEC section 3).
+"""Normal and oblique shocks, maximum deflection (jaxhsv.gas, docs/contract.md §3).
 
 References:
 - NACA Report 1135 (Ames Research Staff, 1953), Tables II (normal shock) and the theta-beta-M

@@ -210,7 +210,7 @@ def test_float32_and_vmap_loop():
 
 
 def test_turn_with_pair_equals_turn_of_each_face():
-    # one shock and one expansion per +-d pair (the elevator's two faces, issue 10): the same
+    # one shock and one expansion per +-d pair (the elevator's two faces): the same
     # values as turn() of every face, and the same derivatives, also at d = 0 exactly, where the
     # -d face takes the shock branch at zero deflection (beta has a kink there, as in turn())
     from jaxhsv.gas._turn import turn_with_pair

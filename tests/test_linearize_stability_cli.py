@@ -1,4 +1,4 @@
-"""``jaxhsv linearize --json``: each mode says whether it is stable (issue 11, deliverable (b)).
+"""``jaxhsv linearize --json``: each mode says whether it is stable.
 
 The ``stable`` flag and ``max_real_part`` are checked against an independent eigen-decomposition
 (numpy) of the A matrix printed in the same JSON, so they cannot merely echo the classifier.

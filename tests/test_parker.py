@@ -1,4 +1,4 @@
-"""Parker et al. (2007) rigid COM (SPEC section 9 [parker])."""
+"""Parker et al. (2007) rigid COM (docs/contract.md §9 [parker])."""
 
 import jax.numpy as jnp
 import numpy as np
@@ -9,13 +9,13 @@ from jaxhsv.models.parker import ParkerCOM, exponential_density
 from jaxhsv.units import DEG
 
 
-# Parker's published trim (SPEC section 9/10): h = 85,000 ft, V = 7702.0808 ft/s.
+# Parker's published trim (docs/contract.md §9, §10): h = 85,000 ft, V = 7702.0808 ft/s.
 V0, H0 = 7702.0808, 85000.0
 A0, DE0, PHI0 = 1.6443 * DEG, 12.539 * DEG, 0.26807
 
 
 def _hand_forces(V, h, a, de, phi):
-    """Independent NumPy transcription of SPEC section 9 (the oracle for ParkerCOM.forces)."""
+    """Independent NumPy transcription of docs/contract.md §9 (the oracle for ParkerCOM.forces)."""
     rho = 6.7429e-5 * np.exp(-(h - 85000.0) / 21358.8)
     q = 0.5 * rho * V**2
     CL = 4.6773 * a + 0.76224 * de - 0.018714

@@ -1,5 +1,5 @@
-"""Property-based tests (hypothesis) of the gas-dynamics primitives and the atmosphere (issue 12
-item 3): invariants that must hold at every admissible point, not only at the tabulated ones.
+"""Property-based tests (hypothesis) of the gas-dynamics primitives and the atmosphere:
+invariants that must hold at every admissible point, not only at the tabulated ones.
 
 Each property is a physical law or an exact identity of the relations (NACA Report 1135; US76),
 so the expected values come from the physics, not from the code under test.
@@ -159,8 +159,8 @@ def test_atmosphere_pressure_and_density_fall_with_altitude(h1, dh):
     assert f(lo.rho) > f(hi.rho) > 0.0
 
 
-# US76's gas constant R*/M0 (8314.32 J/(kmol K) / 28.9644 kg/kmol) in ft^2/(s^2 degR); the SPEC's
-# rounded R_air = 1716.49 differs from it by 4e-5.
+# US76's gas constant R*/M0 (8314.32 J/(kmol K) / 28.9644 kg/kmol) in ft^2/(s^2 degR); the
+# rounded R_air of docs/contract.md §2 = 1716.49 differs from it by 4e-5.
 R_US76 = 8314.32 / 28.9644 / 0.3048**2 / 1.8
 
 

@@ -1,4 +1,4 @@
-"""Property-based tests of the physics-based model and the trim (issue 12 item 3).
+"""Property-based tests of the physics-based model and the trim.
 
 - Under vmap, random *and garbage* inputs (NaN, inf, subsonic speeds, altitudes outside the
   atmosphere, absurd angles and throttles) never crash and never give a plausible-looking number
@@ -34,7 +34,7 @@ BATCH = 16  # one compiled program for every example (fixed shapes)
 @functools.cache
 def _model():
     # Built on first use, not at import: every xdist worker imports this module while collecting,
-    # and both compiling the vehicle precompute there at once was ~5 s each (issue 10).
+    # and building the model there would compile the vehicle precompute on each worker at once.
     return PhysicsModel(calibrated_vehicle())
 
 

@@ -1,4 +1,4 @@
-"""Tests of the quasi-1-D scramjet (jaxhsv.propulsion, SPEC section 7, paper section 2.3).
+"""Tests of the quasi-1-D scramjet (jaxhsv.propulsion, docs/contract.md §7, paper section 2.3).
 
 Independent references: pygasflow (GPLv3; imported here as an oracle only, never copied) for the
 oblique-shock, isentropic and Rayleigh tables of the station chain; conservation laws (mass,
@@ -44,7 +44,7 @@ KEYS = (
     "H_f",
     "gamma",
 )
-# Mach 8, 85,000 ft (SPEC section 2 check values), delta_fb = tau_1L + alpha with the paper's
+# Mach 8, 85,000 ft (docs/contract.md §2 check values), delta_fb = tau_1L + alpha with the paper's
 # Table 7 trim alpha = 0.5758 deg (rounded to 0.58), phi = 0.5 (Table 7: 0.51914).
 NOMINAL = dict(
     M_inf=8.0,
@@ -208,7 +208,8 @@ def test_station_chain_matches_pygasflow_oracle():
 
 
 def test_heat_release_by_hand():
-    # dT0 = eta_c phi f_st H_f / (c_p (1 + phi f_st)), H_f [BTU/lbm] -> ft lbf/slug (SPEC 7).
+    # dT0 = eta_c phi f_st H_f / (c_p (1 + phi f_st)), H_f [BTU/lbm] -> ft lbf/slug
+    # (docs/contract.md §7).
     r = run([_vec()])
     cp = 1.4 * R / 0.4
     q = 51500.0 * 778.169 * 32.174  # ft*lbf/slug
@@ -336,7 +337,8 @@ def test_thermal_choking_flag_exactly_at_phi_max():
     thr = out.thrust.reshape(3, 3)
     assert np.all(np.isfinite(thr[:, 0])) and np.all(np.isnan(thr[:, 2]))
     np.testing.assert_allclose(out.phi_choke.reshape(3, 3)[:, 2], pm, rtol=1e-12)
-    # Independent: phi_max from the pygasflow Rayleigh table at M3 and the SPEC dT0(phi) inverse.
+    # Independent: phi_max from the pygasflow Rayleigh table at M3 and the dT0(phi) inverse of
+    # docs/contract.md §7.
     for c, f in zip(cases, pm):
         x = _vec(**c, phi=f * (1 - 1e-9))  # a hair below, so pygasflow's inverse exists
         np.testing.assert_allclose(_oracle(*x)["ratio"], 1.0, rtol=1e-8)
@@ -355,10 +357,10 @@ def test_thrust_rises_with_phi():
 
 def test_thrust_versus_forebody_turning():
     # Figure 6 of the paper: "thrust decreases as the fore-body deflection increases". In this
-    # model delta_fb = tau_1L + alpha + dtau_1 (SPEC section 1): a larger delta_fb swallows a
+    # model delta_fb = tau_1L + alpha + dtau_1 (docs/contract.md §1): a larger delta_fb swallows a
     # taller freestream stream tube, so mdot and thrust RISE with delta_fb, i.e. with dtau_1 in the
-    # SPEC sign convention, and FALL as delta_fb decreases. The paper's trend is reproduced for a
-    # decreasing forebody incidence (see docs/propulsion.md, "Figure 6").
+    # sign convention of docs/contract.md §1, and FALL as delta_fb decreases. The paper's trend is
+    # reproduced for a decreasing forebody incidence (see docs/propulsion.md, "Figure 6").
     ds = np.linspace(1.0, 12.0, 12) * DEG
     out = run([_vec(delta_fb=d, phi=0.3) for d in ds])
     assert np.all(out.regime == 0)

@@ -1,4 +1,4 @@
-"""The README's Python examples are executed, so they stay true (issue 7)."""
+"""The README's Python examples are executed, so they stay true."""
 
 import os
 import pathlib

@@ -1,4 +1,4 @@
-"""Report step ``step_com_extended`` (issue 11 item 5): the eq. 30 fit beside the extended one,
+"""Report step ``step_com_extended``: the eq. 30 fit beside the extended one,
 from the shipped coefficient files (no refit), fast under --quick."""
 
 import os

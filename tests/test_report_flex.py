@@ -1,4 +1,4 @@
-"""The flexible-coupling report step (jaxhsv/report/_flex.py, issue 11 items 3, 4, 7) and the
+"""The flexible-coupling report step (jaxhsv/report/_flex.py) and the
 shipped study files it reads.
 
 Fast tests: the step runs from the shipped JSON alone (no model compiled) and its claims are

@@ -1,4 +1,4 @@
-"""The report's Markdown -> HTML conversion and the page checker, on small strings (issue 14).
+"""The report's Markdown -> HTML conversion and the page checker, on small strings.
 
 Regression: report.html used to show the fit-quality and coefficient tables as raw
 ``| term | fitted | ... |---|`` runs, ``### ...`` and ``**C_L**`` literally, with table header
@@ -98,7 +98,7 @@ def test_number_typography():
 
 
 def test_no_unused_readme_figures():
-    """docs/figures/ keeps only the figures the README shows (issue 14, item 8)."""
+    """docs/figures/ keeps only the figures the README shows."""
     root = pathlib.Path(__file__).resolve().parents[1]
     readme = (root / "README.md").read_text()
     for f in (root / "docs" / "figures").glob("*.png"):

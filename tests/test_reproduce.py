@@ -1,5 +1,5 @@
-"""`jaxhsv reproduce --quick` end to end: every section present and ok (issue 7); the HTML page
-clean, the summary a summary, and Figure 6's text computed from the plotted data (issue 14).
+"""`jaxhsv reproduce --quick` end to end: every section present and ok; the HTML page
+clean, the summary a summary, and Figure 6's text computed from the plotted data.
 
 Set ``JAXHSV_TEST_REPORT_DIR`` to an existing ``reproduce --quick`` output to check it instead of
 building a new one.
@@ -75,7 +75,7 @@ def test_reproduce_quick(quick_report):
 @pytest.mark.slow
 def test_reproduce_html_clean(quick_report):
     """report.html parses with every element closed, no raw Markdown, every image present with
-    alt text (issue 14: the fit tables and '**bold**' showed raw, header rows were unclosed)."""
+    alt text (fit tables and '**bold**' must not show raw, header rows must be closed)."""
     _, out = quick_report
     page = (out / "report.html").read_text()
     assert html_problems(page, out) == []

@@ -89,7 +89,7 @@ def test_materialise_is_a_kernel_boundary_in_optimised_hlo():
     assert kernels(lambda v: v, True) == 1  # without: one kernel, the chain fused into it
     assert kernels(materialise, True) == 2  # with, under vmap: the chain is its own kernel
     assert kernels(lambda v: v, False) == 1
-    assert kernels(materialise, False) == 2  # and for one point (issue 10: point programs)
+    assert kernels(materialise, False) == 2  # and for one point (point programs)
     # a jitted function called under vmap (how the model's point programs are batched)
     inner = jax.jit(lambda v: materialise(v * 2.0 + 1.0) ** 2)
     hlo = (

@@ -1,4 +1,4 @@
-"""Tests for jaxhsv.structure (assumed-modes free-free beam; paper §2.1, SPEC §5).
+"""Tests for jaxhsv.structure (assumed-modes free-free beam; paper §2.1, docs/contract.md §5).
 
 References used:
 - free-free Euler-Bernoulli roots of cos(bL) cosh(bL) = 1: bL = 4.730041, 7.853205, 10.995608
@@ -194,7 +194,7 @@ def test_mass_orthonormal_and_orthogonal_to_rigid_modes():
     pitch = 100.0 * (w * m * xi) @ p + (mk * np.asarray(NONUNIFORM["point_positions"])) @ pk
     np.testing.assert_allclose(heave, 0.0, atol=1e-10)
     np.testing.assert_allclose(pitch, 0.0, atol=1e-8)  # int m xi phi = 0 (no net rotation)
-    # sign convention (SPEC §1) and the free-end conditions phi'' = 0 at both ends
+    # sign convention (docs/contract.md §1) and the free-end conditions phi'' = 0 at both ends
     assert np.all(np.asarray(md.phi(0.0)) > 0)
     curv = np.asarray(md.ddphi(jnp.array([0.0, 100.0])))
     scale = np.abs(np.asarray(md.ddphi(jnp.linspace(0, 100, 101)))).max()
@@ -439,7 +439,7 @@ def test_import_creates_no_jax_arrays_and_respects_late_x64():
 def test_calibrated_beam_reproduces_paper_frequencies():
     b = calibrated_beam()
     om = np.asarray(modes(b).omega)
-    np.testing.assert_allclose(om, OMEGA_PAPER, rtol=1e-4)  # the issue's target
+    np.testing.assert_allclose(om, OMEGA_PAPER, rtol=1e-4)  # the eq. 27 frequencies to 1e-4
     np.testing.assert_allclose(om, OMEGA_PAPER, rtol=1e-8)  # what the committed fit achieves
     assert float(total_mass(b)) == pytest.approx(300.0, rel=1e-10)
     xi = jnp.linspace(0.0, 100.0, 201)
@@ -518,8 +518,9 @@ def test_validation_skipped_under_tracing():
 
 def test_end_slope_signs_oscillation_property():
     # Free-free beams: phi_i(0) phi_i'(0) < 0 and phi_i(L) phi_i'(L) > 0 for every elastic mode
-    # (Gantmacher-Krein oscillation property). With SPEC's phi_i(0) > 0 this fixes the sign of
-    # dtau1 at the paper's all-negative Table 7 eta (docs/structure.md). 16 random beams.
+    # (Gantmacher-Krein oscillation property). With docs/contract.md §1's phi_i(0) > 0 this fixes
+    # the sign of dtau1 at the paper's all-negative Table 7 eta (docs/structure.md). 16 random
+    # beams.
     rng = np.random.default_rng(0)
     base = _beam()
     n = 16

@@ -1,4 +1,4 @@
-"""Tests for ``jaxhsv modes`` (CLI of issue 3) and the mode-shape / distribution figures."""
+"""Tests for ``jaxhsv modes`` (the beam-modes CLI) and the mode-shape / distribution figures."""
 
 import json
 

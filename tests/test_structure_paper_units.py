@@ -1,4 +1,4 @@
-"""eta in the paper's normalisation and the trim JSON's flexible keys (issue 11)."""
+"""eta in the paper's normalisation and the trim JSON's flexible keys."""
 
 import json
 
@@ -106,6 +106,6 @@ def test_trim_json_fpm_deflections(capsys):
     sL = (np.asarray(md.phi(100.0)) - np.asarray(md.phi(100.0 - h))) / h
     assert d["delta_tau1_deg"] == pytest.approx(np.degrees(s0 @ eta), rel=1e-4)
     assert d["delta_tau2_deg"] == pytest.approx(np.degrees(sL @ eta), rel=1e-4)
-    # The same signs as the paper's -2.3835 and +0.7047 deg (issue 11; magnitudes differ).
+    # The same signs as the paper's -2.3835 and +0.7047 deg (magnitudes differ).
     assert d["delta_tau1_deg"] < 0 < d["delta_tau2_deg"]
     np.testing.assert_allclose(d["eta_paper"], -eta / np.sqrt(18.62), rtol=1e-12)

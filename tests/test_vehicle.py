@@ -1,4 +1,4 @@
-"""Vehicle pytree, derived geometry, validation and overrides (issue 3, SPEC sections 4, 7)."""
+"""Vehicle pytree, derived geometry, validation and overrides (docs/contract.md §4, §7)."""
 
 import json
 import math
@@ -28,7 +28,7 @@ def veh():
 
 
 def test_closure_angle_matches_spec(veh):
-    # SPEC section 4: closure of upper surface, forebody and aftbody gives 14.41 deg (quoted
+    # docs/contract.md §4: closure of upper surface, forebody and aftbody gives 14.41 deg (quoted
     # 14.342 deg). Independent arithmetic: atan((47 tan 6.2 + 100 tan 3)/33) - 3 deg.
     expected = math.degrees(math.atan((47 * math.tan(math.radians(6.2))
                                        + 100 * math.tan(math.radians(3))) / 33)) - 3
@@ -165,7 +165,7 @@ def test_plot_vehicle(tmp_path, veh):
 
 def test_canonical_makes_float_and_weak_leaves_strong_arrays(veh):
     """eqx.tree_at with a Python float (static to filter_jit) or a weakly typed array (a new
-    abstract signature) would make every program of the model compile again (issue 10)."""
+    abstract signature) would make every program of the model compile again."""
     v_float = eqx.tree_at(lambda v: v.x_cg, veh, 57.0)
     v_weak = eqx.tree_at(lambda v: v.z_cg, veh, jnp.asarray(1.5))
     assert isinstance(v_float.x_cg, float) and v_weak.z_cg.aval.weak_type  # the hazard is real
