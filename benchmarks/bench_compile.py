@@ -1,4 +1,4 @@
-"""Compile budget of every public program (issue 10; STYLE "Compile budget").
+"""Compile budget of every public program (STYLE "Compile budget").
 
 For each program -- the physics-model forces at one point, their Jacobian (``jax.jacfwd`` and the
 library's column loop), the trim, the linearisation, one rollout step, a 200-step rollout and
@@ -11,8 +11,8 @@ compilation cache off:
 
 Then whole commands as a user runs them (`run_end_to_end`): ``jaxhsv trim`` and ``jaxhsv
 linearize`` at Table 7 with an empty and a warm persistent cache, the README's twelve-line example
-and ``jaxhsv reproduce --quick`` with an empty cache: wall time and peak RSS, against issue 10's
-targets.
+and ``jaxhsv reproduce --quick`` with an empty cache: wall time and peak RSS, against the project's
+targets (`E2E_TARGETS`).
 
 Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.bench_compile``;
 ``python -m benchmarks.bench_compile --programs rollout_200 rollout_200_grad`` for some programs
@@ -22,8 +22,8 @@ are its own. The point programs (`POINT`) are compiled with the options the libr
 (``jaxhsv._xla.point_options``: LLVM O0 on CPU). Three pairs do the same work two ways in the same
 run: ``jacfwd_forces`` (``jax.jacfwd``) and ``jac_columns_forces`` (the library's
 ``jaxhsv._ad.jacfwd_columns``); ``forces`` / ``forces_o2`` and ``linearize`` / ``linearize_o2``
-(the point options against XLA's defaults). For the rest the "before" column in
-docs/performance.md is the measurement of the previous code, named there with its commit.
+(the point options against XLA's defaults). Current results: docs/performance.md, generated
+from ``benchmarks/results/compile.json`` by ``python -m benchmarks.docs``.
 """
 
 import json
@@ -42,10 +42,10 @@ PROGRAMS = ("forces", "forces_o2", "jacfwd_forces", "jac_columns_forces", "trim"
 #: options, the same-run baseline of that choice.
 POINT = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize")
 
-#: Issue 10 targets (seconds of XLA compile; None = no target for that program).
+#: Compile budgets (seconds of XLA compile; None = no target for that program).
 COMPILE_TARGETS = {"forces": 2.0, "jacfwd_forces": 4.0, "jac_columns_forces": 4.0,
                    "rollout_200_grad": 10.0}
-GRAD_RATIO_TARGET = 5.0  # issue 10: the rollout gradient's run time over the forward's
+GRAD_RATIO_TARGET = 5.0  # the rollout gradient's run time over the forward's, at most
 
 
 def _count_eqns(jaxpr):
@@ -183,9 +183,10 @@ def child(name, repeat=5):
 def _ratio_to_forward(grad, args, repeat=15):
     """The gradient's run time over the forward rollout's, both compiled in this process and
     timed alternately (best of ``repeat`` each; medians too). Two processes can land in
-    different speed phases of this machine's 2-core XLA runtime: with the default thunk
-    scheduler a 200-step rollout ran in 24 or 37 ms depending on the process (docs/performance.md),
-    so a ratio of two processes' best times can mix a fast forward with a slow gradient."""
+    different speed phases of a 2-core XLA runtime: with the default thunk scheduler the same
+    rollout can run 1.5x slower in one process than in another (docs/performance.md, "Notes:
+    threads"), so a ratio of two processes' best times can mix a fast forward with a slow
+    gradient."""
     import statistics
 
     import jax
@@ -238,7 +239,7 @@ def _arrays_jit(f, args, name=""):
     return _jit(lambda d: f(*eqx.combine(d, static)), name), (dyn,), 1
 
 
-#: Issue 10 targets for whole commands (wall seconds, cold = empty persistent cache).
+#: Budgets for whole commands (wall seconds, cold = empty persistent cache).
 E2E_TARGETS = {
     "cli_trim_cold": 15.0, "cli_trim_warm": 4.0, "cli_linearize_cold": 15.0,
     "cli_linearize_warm": 4.0, "readme_example": 25.0, "reproduce_quick_cold": 60.0,
@@ -342,7 +343,7 @@ def run(quick: bool = False, programs=None):
         tgt = COMPILE_TARGETS.get(name)
         row["target"] = None if tgt is None else f"compile <= {tgt} s"
         row["meets_target"] = None if tgt is None else bool(row["compile_s"] <= tgt)
-        if name == "rollout_200_grad":  # issue 10: compile <= 10 s and run <= 5x the forward
+        if name == "rollout_200_grad":  # compile <= 10 s and run <= 5x the forward
             row["target"] += f", run <= {GRAD_RATIO_TARGET}x the forward (same process)"
             row["meets_target"] = bool(row["meets_target"]
                                        and row["ratio_to_forward"] <= GRAD_RATIO_TARGET)

@@ -1,4 +1,4 @@
-"""The physics model's linear-model envelope (issue 12): trims, A/B/C/D, poles, modes and zeros
+"""The physics model's linear-model envelope: trims, A/B/C/D, poles, modes and zeros
 over a Mach x altitude grid.
 
 Rows (the physics-based model, default vehicle, float64):

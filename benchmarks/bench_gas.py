@@ -48,7 +48,7 @@ def run(quick: bool = False):
 
     n = 10_000 if quick else 1_000_000
     n_base = min(n, 100_000)  # pygasflow subset for beta_from_mach_theta (linear scaling to n)
-    n_solver = min(n, 20_000)  # subset for the full solver (~0.3 ms/point: ~6 s per pass)
+    n_solver = min(n, 20_000)  # subset for the full solver (slow per point; scaled to n)
     M, th = _points(n)
     Mj, thj = jnp.asarray(M), jnp.asarray(th)
     rows = []

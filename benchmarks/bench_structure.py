@@ -12,7 +12,7 @@ we compute and the baseline does not).
 
 Each configuration runs in a fresh subprocess with a fixed XLA:CPU intra-op pool size
 (``PJRT_NPROC``, read by jaxlib when the CPU client starts), because jaxlib 0.10.2 can deadlock
-otherwise (issue 13; ``scripts/repro_lapack_deadlock.py``): a batched LAPACK custom call whose
+otherwise (``scripts/repro_lapack_deadlock.py``): a batched LAPACK custom call whose
 work is large enough splits its batch into chunks on the intra-op pool and blocks its own worker
 until they finish, so when as many such calls run concurrently as the pool has workers (2 on the
 2-core CI machine), nothing is left to run the chunks and ``block_until_ready`` idles forever.

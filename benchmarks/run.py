@@ -15,8 +15,8 @@ os.environ.setdefault("JAX_ENABLE_X64", "1")
 
 # jaxhsv before anything starts a JAX backend: its process-wide XLA flags (jaxhsv._xla) are
 # applied at import and only before the backend starts, which `machine_info` does (jax.devices).
-# Until 2026-12-24 this runner imported jaxhsv only with the first bench module, after that, so
-# its in-process rows ran without the flags a user who imports jaxhsv first gets.
+# Imported later, the in-process rows would run without the flags a user who imports jaxhsv
+# first gets.
 import jaxhsv  # noqa: E402,F401,I001
 import jax  # noqa: E402
 

@@ -1,10 +1,11 @@
-"""Calibrate the free-free beam to the paper's natural frequencies (eq. 27), SPEC §5 and §11.
+"""Calibrate the free-free beam to the paper's natural frequencies (eq. 27), docs/contract.md
+§5 and §11.
 
 Reproducible: ``.venv/bin/python scripts/calibrate_beam.py [--out PATH] [--no-write]``.
 Writes ``jaxhsv/structure/calibrated_beam.json`` (atomically, with provenance) that
 ``jaxhsv.structure.calibrated_beam()`` loads, and prints the achieved errors.
 
-Parameterisation (ours; SPEC §5 leaves it open): L = 100 ft [lit]; total mass fixed at
+Parameterisation (ours; docs/contract.md §5 leaves it open): L = 100 ft [lit]; total mass fixed at
 300 slug/ft [parker] (m0 follows from the shape); log m(xi) and log EI(xi) are Legendre series in
 s = 2 xi / L - 1 up to degree 4 (Beam.mass_shape, Beam.ei_shape); no point masses.
 
@@ -17,10 +18,11 @@ Stage 2 (diagnostic, recorded under ``delta_tau_study``; it does not change the 
 degrees 1-4 free, the frequencies held by a stiff penalty (then polished by L-BFGS), and the flexible
 rotations dtau1, dtau2 at the Table 7 eta pushed towards the paper's values, with the
 distributions kept physically plausible (max/min of m and of EI each <= R, R = 4 and 10). With
-SPEC §1's sign convention (phi_i(0) > 0) every phi_i'(0) < 0 (oscillation property of free-free
-beams), so with the paper's all-negative eta dtau1 > 0 can never take the paper's sign; stage 2
-therefore targets the sign-flipped values (+2.3835, -0.7047) deg, i.e. the magnitudes, which is
-what a paper using phi_i(0) < 0 (or w positive up) would print. See docs/structure.md.
+docs/contract.md §1's sign convention (phi_i(0) > 0) every phi_i'(0) < 0 (oscillation property
+of free-free beams), so with the paper's all-negative eta dtau1 > 0 can never take the paper's
+sign; stage 2 therefore targets the sign-flipped values (+2.3835, -0.7047) deg, i.e. the
+magnitudes, which is what a paper using phi_i(0) < 0 (or w positive up) would print. See
+docs/structure.md.
 """
 
 import argparse
@@ -148,7 +150,7 @@ def stage1():
 def stage2(p_start, ratio_bound, objective):
     """Push dtau towards the sign-flipped paper values under max/min(m), max/min(EI) <= bound."""
     eta = jnp.asarray(ETA_TABLE7)
-    tgt = -jnp.deg2rad(jnp.asarray(DELTA_TAU_PAPER_DEG))  # magnitudes in SPEC's sign convention
+    tgt = -jnp.deg2rad(jnp.asarray(DELTA_TAU_PAPER_DEG))  # magnitudes, contract's signs
     xi = jnp.linspace(0.0, L, 101)
     log_r = np.log(ratio_bound)
 
@@ -190,7 +192,7 @@ def normalisation_table(beam):
     w[[0, -1]] *= 0.5
     l2 = np.sqrt((w[:, None] * phi**2).sum(0))
     scales = {
-        "mass-normalised (SPEC)": np.ones(3),
+        "mass-normalised (the model's)": np.ones(3),
         "phi_i(0) = 1": 1.0 / phi[0],
         "int phi^2 dxi = 1": 1.0 / l2,
         "int phi^2 dxi = L (classic uniform-beam modes)": np.sqrt(L) / l2,
@@ -254,7 +256,8 @@ def main(argv=None):
     if not args.skip_stage2:
         print("stage 2 (diagnostic): how close can dtau get with plausible distributions?")
         print(
-            "  targets in SPEC sign convention: dtau1 = +2.3835, dtau2 = -0.7047 deg (magnitudes)"
+            "  targets in the contract's sign convention: dtau1 = +2.3835, dtau2 = -0.7047 deg"
+            " (magnitudes)"
         )
         for bound in (4.0, 10.0):
             for objective in ("dtau1", "both"):

@@ -1,8 +1,8 @@
-"""Can the beam give the paper's deflections at trim? Reachable set of Delta tau (issue 11 item 3).
+"""Can the beam give the paper's deflections at trim? Reachable set of Delta tau.
 
-Question (SPEC sections 5, 11): with the eq. 27 frequencies held, is there a physically plausible
-beam (mass and stiffness distributions, point masses at documented stations, the split between
-distributed and concentrated mass) for which the physics-based model's own trim at Mach 8,
+Question (docs/contract.md §5, §11): with the eq. 27 frequencies held, is there a physically
+plausible beam (mass and stiffness distributions, point masses at documented stations, the split
+between distributed and concentrated mass) for which the physics-based model's own trim at Mach 8,
 85,000 ft gives the paper's Delta tau_1 = -2.3835 deg and Delta tau_2 = +0.7047 deg (section 3.1),
 with alpha, delta_e, phi kept within 1 % of Table 7?
 

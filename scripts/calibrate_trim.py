@@ -1,6 +1,6 @@
 """Calibrate the unknown vehicle parameters so the FPM trim reproduces the paper's Table 7.
 
-SPEC section 11. Target (Mach 8, 85,000 ft): alpha = 0.5758 deg, delta_e = 7.9968 deg,
+docs/contract.md §11. Target (Mach 8, 85,000 ft): alpha = 0.5758 deg, delta_e = 7.9968 deg,
 phi = 0.51914, eta = (-0.15266, -0.013716, -0.0019934) ft*slug^0.5 (goal: 1 % on alpha, delta_e,
 phi and 5 % on eta). The beam stays as calibrated to eq. 27 (``calibrated_beam()``).
 
@@ -22,8 +22,8 @@ Writes ``jaxhsv/vehicle/calibrated_vehicle.json`` (``--write``) in the format th
 
     python scripts/calibrate_trim.py [--iters 20] [--write]
 
-Achieved (2026-12-12, `--iters 30`, eta weight 0, ~2 min with the compilation cached, ~10 min
-cold on a loaded 2-core machine): alpha +0.003 %, delta_e +0.003 %, phi -0.0001 %
+Achieved (`--iters 30`, eta weight 0; the provenance of calibrated_vehicle.json holds the
+errors): alpha +0.003 %, delta_e +0.003 %, phi -0.0001 %
 (m 319.59 slug/ft, x_cg 59.200 ft, z_cg 1.0005 ft, c_e 16.241 ft, x_hinge 84.368 ft,
 eta_c 0.6593, T_wall 1743.0 degR); eta = (0.3765, -0.0999, 0.0174) versus Table 7's
 (-0.15266, -0.013716, -0.0019934): not reached. With eta weight 1 the fit pinned x_cg, c_e,
@@ -218,7 +218,7 @@ def main(argv=None):
             "targets_met": met,
             "eta_weight": args.eta_weight,
             "cost_history": history,
-            "note": "calibration is not validation (SPEC section 11); the beam is the eq. 27 "
+            "note": "calibration is not validation (docs/contract.md §11); the beam is the eq. 27 "
                     "calibrated beam and is not changed here",
         },
     }

@@ -1,5 +1,5 @@
 """The paper's printed COM (Tables 2-6) at the Table 7 state: residuals, term sizes, and a search
-for small misprint corrections (issue 11, deliverable 6; docs/data.md "The printed COM,
+for small misprint corrections (docs/data.md "The printed COM,
 diagnosed").
 
     JAX_ENABLE_X64=1 .venv/bin/python scripts/diagnose_paper_com.py [--no-trim]

@@ -1,4 +1,4 @@
-"""Eigenvalue sensitivities at the Table 7 trim by automatic differentiation (issue 11, item 4).
+"""Eigenvalue sensitivities at the Table 7 trim by automatic differentiation .
 
 For every scalar parameter p of the vehicle (and every entry of the beam's arrays), the
 first-order change of the short-period and long-period (phugoid) eigenvalues,
@@ -16,10 +16,11 @@ eta),
 
 both from one compiled program, ``jax.jvp`` of H with respect to (p, x, u), run twice per
 parameter (tangents (t, 0, 0) and (0, Px dz, Pu dz)). (The residual's row scaling drops out:
-its derivative multiplies xdot[rows] = 0.) Before issue 10 this script differentiated
-``trim`` itself (``lax.custom_root``): the same numbers (every sensitivity within 1.7e-8
-relative, the structurally zero ones within 2e-14 absolute, checked when the change was made),
-but its first call took 106 s against 46 s now (compile-dominated, load ~1.5).
+its derivative multiplies xdot[rows] = 0.) Differentiating ``trim`` itself
+(``lax.custom_root``) gives the same numbers (every sensitivity within 1.7e-8 relative, the
+structurally zero ones within 2e-14 absolute) from a much larger program, so the first call,
+which is compile-dominated, takes about twice as long (docs/performance.md, "Notes: report,
+figures and scripts").
 
 The last column, -Re(lambda) / (d Re lambda / d ln p), is the first-order relative change of p
 that would put the mode on the imaginary axis (only a guide: the sensitivity is linear, the

@@ -1,4 +1,4 @@
-"""Figure 6 physically: thrust vs the forebody deflection from the engine chain (issue 11 item 7).
+"""Figure 6 physically: thrust vs the forebody deflection from the engine chain.
 
 The physics-based model's thrust depends on Delta tau_1 only through the scramjet call
 (jaxhsv/models/fpm.py): the bow shock turns the flow by delta_fb = tau_1L + alpha + dtau1, and
@@ -131,7 +131,7 @@ def main():
     veh = calibrated_vehicle()
     moving, V_inf = sweep(veh, DTAU1_DEG, True)
     fixed, _ = sweep(veh, DTAU1_DEG, False)
-    # the quoted internal nozzle (A_n = 6.35 [lit], SPEC section 4) and the literature engine
+    # the quoted internal nozzle (A_n = 6.35 [lit], docs/contract.md §4) and the literature engine
     # (also eta_c = 0.9): how much of the peak is the short calibrated nozzle's doing
     an_lit, _ = sweep(veh, DTAU1_DEG, True, A_n=A_N_QUOTED)
     eng_lit, _ = sweep(veh, DTAU1_DEG, True, A_n=A_N_QUOTED, eta_c=0.9)

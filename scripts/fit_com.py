@@ -10,7 +10,7 @@ out), saved with provenance. Runs in a few minutes on 2 CPU cores::
 
 Prints the fit quality and the comparison with the paper's Tables 2-6.
 
-``--terms extended`` (issue 11 item 5) fits the extended term set instead, with the
+``--terms extended`` fits the extended term set instead, with the
 trim-consistency term (the FPM trimmed at Table 7, anchor weight 100), and writes
 ``jaxhsv/models/data/fitted_coefficients_extended.json``; its provenance also holds the trims and
 poles of the FPM, the shipped eq. 30 fit and the new fit at a few points of the envelope

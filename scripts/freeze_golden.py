@@ -1,4 +1,4 @@
-"""Freeze golden outputs of the physics-based model (issue 10: 'results must not change').
+"""Freeze golden outputs of the physics-based model (restructured code must not change the results).
 
 Writes tests/data/golden_fpm.npz: forces/moment/N/extras at random points over the Table 1
 ranges (eta, eta_dot non-zero), at points next to every regime switch (shock/expansion on the
@@ -7,8 +7,8 @@ trim, A and B there, and a small database. Run with the code whose results are t
 
     JAX_ENABLE_X64=1 python scripts/freeze_golden.py [--out tests/data/golden_fpm.npz]
 
-The shipped files were written from a checkout of commit 9070b43 (the model before issue 10's
-restructuring): ``golden_fpm.npz`` as it was, ``golden_fpm_cheb96.npz`` with that checkout's
+The shipped files were written from a checkout of commit 9070b43 (the model before the restructuring
+for compile time): ``golden_fpm.npz`` as it was, ``golden_fpm_cheb96.npz`` with that checkout's
 ``N_CHEB`` mode-table size raised from 48 to 96 (tests/test_fpm_golden.py says why).
 """
 

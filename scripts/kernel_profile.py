@@ -1,4 +1,5 @@
-"""Per-kernel run time of the vmapped physics model, mapped to source lines (issue 10).
+"""Per-kernel run time of the vmapped physics model, mapped to source lines
+(docs/performance.md, "Notes: kernels of the vmapped model").
 
     JAX_ENABLE_X64=1 python scripts/kernel_profile.py [--points 100000] [--top 25]
 

@@ -1,4 +1,4 @@
-"""Minimal reproducer: jaxlib 0.10.x CPU deadlock of concurrent batched LAPACK calls (issue 13).
+"""Minimal reproducer: jaxlib 0.10.x CPU deadlock of concurrent batched LAPACK calls.
 
 No jaxhsv code involved. The program is a few *independent* batched Cholesky factorisations
 (``lapack_dpotrf_ffi``), each followed by a little elementwise work. In jaxlib 0.10.2 a batched LAPACK kernel whose work is large enough
