@@ -55,6 +55,7 @@ if _cache.lower() != "off":
 # roughly in decreasing cost measured on the 2-core machine (pytest --durations).
 HEAVY_FIRST = (
     "tests/test_reproduce.py",
+    "tests/test_install.py",
     "tests/test_distributed.py::test_fpm_envelope",
     "tests/test_eigen_sensitivity.py",
     "tests/test_design_study.py::test_quick_study_json",

@@ -101,7 +101,7 @@ class Vehicle(eqx.Module):
         f_st: stoichiometric fuel/air mass ratio, H2-air [-] [lit 0.0291].
         H_f: fuel heating value [BTU/lbm] [lit 51,500].
         A_d: diffuser exit/inlet area ratio [-] [lit 1.0].
-        A_n: internal nozzle exit/inlet area ratio [-] [ours 1.0; quoted 6.35 = `A_N_QUOTED`
+        A_n: internal nozzle exit/inlet area ratio [-] [ours 1.5; quoted 6.35 = `A_N_QUOTED`
             cannot fit the outline]. The nozzle exit height is A_d*A_n*h_i and sets the nacelle
             underside slope.
         h_thrust: depth of the thrust line below the body surface at the engine (zeta of the
