@@ -2,7 +2,7 @@
 ``pip install <repo>`` (its ``dependencies`` only, no extras) runs the CLI's trim, linearize,
 envelope (with the scipy-written .mat file) and the quick report.
 
-Slow (a real install: about half a minute with pip's caches, more without). The commands share
+Slow (a real install, with pip's caches where it finds them). The commands share
 the suite's persistent compilation cache (tests/conftest.py), so their compiles are usually
 loaded, not redone.
 """
