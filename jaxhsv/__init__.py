@@ -2,7 +2,7 @@
 
 Implements the physics-based model and control-oriented models of "Modeling and Analysis of an
 Air-Breathing Flexible Hypersonic Vehicle" (Bolender-Doman model family). US customary units,
-radians inside (SPEC section 1). Enable float64 *before* importing jax if you want it::
+radians inside (docs/contract.md §1). Enable float64 *before* importing jax if you want it::
 
     import os; os.environ["JAX_ENABLE_X64"] = "1"
 

@@ -1,25 +1,17 @@
-"""Forward-mode Jacobians that compile small: one column per loop iteration (issue 10).
+"""Forward-mode Jacobians that compile small: one column per loop iteration.
 
 ``jax.jacfwd`` pushes all n tangent directions through the model at once (``vmap`` over the
 tangent), so every operation of the linearised model carries an extra batch axis. XLA:CPU then
 compiles each fused kernel for that axis, and for the physics model's ~13 directions the
-compile time grew much faster than the graph (measured on this project's 2-core machine, idle,
-float64, jax 0.10.2, one run each; same machine and session for each pair):
-
-=====================================================  ===============  ==================
-program                                                ``jax.jacfwd``   ``jacfwd_columns``
-=====================================================  ===============  ==================
-``eom_jacobian`` at the Table 7 trim (13 columns)      12.5 s, 1.26 ms  5.7 s, 0.90 ms
-the same, vmapped over 512 states                      28.8 s, 129 ms   10.7 s, 134 ms
-``jax.jvp`` of it w.r.t. the vehicle, x and u          63.2 s, 4.3 ms   27.2 s, 5.0 ms
-=====================================================  ===============  ==================
-
-(compile seconds, then the run time per call). ``jacfwd_columns`` linearises ``f`` once
+compile time grows much faster than the graph. ``jacfwd_columns`` linearises ``f`` once
 (``jax.linearize``: the primal and its residuals are computed once) and maps the linear function
 over the columns of the identity with ``lax.map``: the loop body holds one copy of the tangent
 program with no batch axis. The numbers are those of ``jax.jacfwd`` to rounding (the same
 derivative rules; only XLA's fusion and summation order differ: 1e-14 relative on A and B).
 It composes with ``jit``, ``vmap``, ``jvp``/``jacfwd`` (forward over forward) and reverse mode.
+The compile is less than half that of ``jax.jacfwd`` for the EOM Jacobian, vmapped or not, and
+for its ``jax.jvp`` with respect to the vehicle, at about the same run time
+(``python -m benchmarks.run --only compile`` times both; docs/performance.md).
 """
 
 import jax

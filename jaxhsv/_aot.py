@@ -2,9 +2,9 @@
 
 JAX's persistent compilation cache skips XLA's *compile* on a second run, but every process
 still traces the Python model to a jaxpr and lowers it to StableHLO before it can look the
-executable up. For the physics model's value-and-Jacobian kernel that is about 1.5 s of the
-4.5-5 s a warm ``jaxhsv trim`` took (issue 10, measured with cProfile: trace 1.0 s, lowering
-0.5 s, executable load 1.3 s, ``import jax`` 1.1 s). ``jax.export`` serialises the lowered
+executable up. For the physics model's value-and-Jacobian kernel that trace and lowering is a
+large share of a warm ``jaxhsv trim`` (a cProfile of the command shows it beside the executable
+load and ``import jax``). ``jax.export`` serialises the lowered
 program; deserialising it and calling it needs no trace of the model, and its executable is
 then a persistent-cache hit like any other.
 

@@ -1,14 +1,13 @@
-"""`chunked_vmap`: ``jax.vmap`` in cache-sized chunks, inside one compiled program (issue 10).
+"""`chunked_vmap`: ``jax.vmap`` in cache-sized chunks, inside one compiled program.
 
 XLA:CPU evaluates a vmapped model kernel by kernel, each over the whole batch. For the physics
-model that is ~570 kernels whose intermediate arrays are the batch size times up to 192 doubles
-a point: at 10⁵ points they are up to 150 MB each, far beyond this machine's 32 MB L3 cache, so
-every kernel streams its operands from main memory (measured ~7 GB/s here, against 30-45 GB/s
-from cache), and the program's 411 MB temporary buffer is fresh memory on every call.
-``lax.map`` over chunks of a few thousand points runs the same kernels on cache-resident
-arrays and reuses one small buffer: the physics model's forces at 10⁵ random Table 1 points ran
-at 2.0-2.2e5 points/s in chunks of 2,000-20,000 against 1.64e5 as one ``vmap`` (2026-12-18,
-2-core machine, float64; docs/performance.md).
+model that is several hundred kernels whose intermediate arrays are the batch size times up to
+a few hundred doubles a point: at 10⁵ points they are far larger than a CPU's last-level cache,
+so every kernel streams its operands from main memory, and the program's large temporary
+buffer is fresh memory on every call. ``lax.map`` over chunks of a few thousand points runs the
+same kernels on cache-resident arrays and reuses one small buffer, which is faster for the
+physics model's forces (``python -m benchmarks.run --only fpm`` compares both;
+docs/performance.md).
 
 The chunks are evened out (``ceil(n / chunk_size)`` chunks of equal length, a multiple of 8)
 and the batch is padded up to them by repeating its last entry (valid inputs,
@@ -27,8 +26,8 @@ import jax.numpy as jnp
 import numpy as np
 
 
-#: Default chunk (ours): flat from 2,000 to 20,000 points for the physics model (2.01-2.08e5
-#: points/s, 2026-12-18); 8,192 keeps its temporary buffer (~34 MB) near the L3 size.
+#: Default chunk (ours): the physics model's throughput is flat over a wide range of chunk sizes
+#: (benchmarks/bench_fpm.py); 8,192 keeps its temporary buffer near a typical L3 cache size.
 DEFAULT_CHUNK = 8192
 
 

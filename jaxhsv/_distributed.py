@@ -1,4 +1,4 @@
-"""Several processes sharing one chunked job (``jaxhsv database``, ``jaxhsv envelope``; issue 12).
+"""Several processes sharing one chunked job (``jaxhsv database``, ``jaxhsv envelope``).
 
 The work is a list of independent chunks, each written to ``OUT.partial/chunk_NNNNNN.npz`` as
 it finishes. With ``N`` processes, process ``I`` computes the chunks ``k`` with

@@ -1,4 +1,4 @@
-"""Kernel boundaries for XLA's fusion pass (issue 10).
+"""Kernel boundaries for XLA's fusion pass.
 
 XLA fuses a cheap elementwise producer (add, multiply, compare, select, ...; sin and cos count as
 cheap too) into *every* consumer kernel that reads it, recomputing it there, and it does so
@@ -13,21 +13,18 @@ to zero, as XLA:CPU may do in any kernel). XLA does not fuse a reduction into it
 the values are computed once and stored. What did not work (checked on optimised HLO and run
 times): ``max(x, x)`` (folded away by XLA's simplifier), ``lax.optimization_barrier`` (removed
 before fusion on CPU) and a division by a runtime 1 (divisions are "expensive", but XLA still
-fuses them into elementwise consumers: the duplication came back, 0.62 -> 0.69 s per 1e5 points).
+fuses them into elementwise consumers, so the duplication stays).
 The derivative is the identity (a custom JVP), so autodiff graphs carry no extra operations and
 no tie-splitting of the max. The boundary writes and reads its values twice (the padded pair),
 so it pays where a chain would otherwise be recomputed in many kernels, not for its own sake.
 
 The boundary is unconditional: it pays in programs for one flight condition as much as under
 ``vmap``. There the per-node work (the aftbody's mode table at its 16 plume-graded nodes) and
-values read by several kernels (the regime mask that NaN-fills each output) were recomputed in
-each consumer too: the optimised HLO of one EOM evaluation held
-11,393 fused instructions for 3,189 traced equations, its JVP 37,992. With the boundaries
-(2026-12-18, 2-core machine, a 1,000-evaluation scan, back to back): the EOM 31 -> 19 us an
-evaluation, its JVP 105 -> 54 us, its VJP 140 -> 81 us, and the gradient of a 200-step rollout
-compiled in 10.0 s instead of 14.7 s (docs/performance.md). An earlier, vmap-only version kept
-the boundary out of point programs after a 200-step rollout ran 15 % slower with it; that was
-measured before the table and the stages took their present form and no longer holds.
+values read by several kernels (the regime mask that NaN-fills each output) would be
+recomputed in each consumer too: without the boundaries the optimised HLO of one EOM evaluation
+holds several fused instructions per traced equation, its JVP several times more. With them
+the EOM, its JVP and VJP evaluate faster and a rollout's gradient compiles faster
+(``benchmarks/bench_compile.py`` times these programs; docs/performance.md).
 """
 
 import jax

@@ -1,5 +1,5 @@
-"""Atomic file writing shared by every module that writes files (SPEC section 12: nothing
-half-written stays on disk)."""
+"""Atomic file writing shared by every module that writes files (docs/contract.md §12:
+nothing half-written stays on disk)."""
 
 import contextlib
 import os

@@ -4,8 +4,7 @@
 the plain Python function when any argument is being traced. Inside a larger program (the trim's
 Jacobian, a rollout, a vmapped database chunk) the helpers are then inlined instead of being
 nested ``pjit`` calls: same operations, same numbers, but no nested jaxprs for every
-transformation to walk (issue 10; measured: XLA compile time is the same either way, tracing a
-little shorter).
+transformation to walk (XLA's compile time is the same either way; tracing is shorter).
 
 ``point=True`` marks a *point program* (one flight condition, run time far below its compile
 time): its top-level compile gets `jaxhsv._xla.point_options` (LLVM O0 on CPU, see there). The

@@ -1,6 +1,7 @@
 """Every number the paper prints, one copy only, each named by its equation, section or table.
 
-"The paper" is the one in ``shared/paper/`` (SPEC, first lines). Values are copied digit for digit
+"The paper" is *Modeling and Analysis of an Air-Breathing Flexible Hypersonic Vehicle*
+(docs/contract.md). Values are copied digit for digit
 as printed; units are the paper's unless a name says otherwise (Table 1 is stored in internal
 units, rad, because sampling designs and fit ranges use it directly). Modules import from here
 instead of retyping a number; tests keep their own literal copies on purpose, as an independent
@@ -178,8 +179,8 @@ TABLE7 = {
 
 
 # ------------------------------------------------------------------- Parker et al. (2007), not the paper
-#: Parker et al. (JGCD 30(3), 2007) published values for their rigid COM [parker] (SPEC §9-10,
-#: issue 5), at the precision they are published with: trim at h = 85,000 ft, V = 7702.0808 ft/s;
+#: Parker et al. (JGCD 30(3), 2007) published values for their rigid COM [parker] (docs/contract.md
+#: §9-10), at the precision they are published with: trim at h = 85,000 ft, V = 7702.0808 ft/s;
 #: the short-period poles (+1.69, -1.76 rad/s) and the right-half-plane zero of delta_e -> gamma
 #: (about +3.5 rad/s).
 PARKER = {

@@ -9,7 +9,7 @@ import enum
 
 
 class Regime(enum.IntFlag):
-    """Per-point validity/regime flags carried through jit/vmap (SPEC section 12)."""
+    """Per-point validity/regime flags carried through jit/vmap (docs/contract.md §12)."""
 
     OK = 0
     NONFINITE_INPUT = 1 << 0

@@ -54,9 +54,9 @@ def nan_where(bad, x):
 def pos_pow(x, c):
     """x**c for x > 0 and a constant c, as exp(c log x).
 
-    XLA:CPU's float64 ``power`` costs about 11.5 ns an element on the 2-core machine, its ``exp``
-    and ``log`` together about 5.5 ns (measured, vmapped over 2e6 points); the relative error
-    of the composite is ~|c ln x| eps, at the level of the power's own rounding for the
-    exponents used here (issue 10).
+    XLA:CPU's float64 ``power`` is a slower routine than an ``exp`` and a ``log`` together
+    (``benchmarks/bench_gas.py`` runs the gas functions that use it); the relative error of the
+    composite is ~|c ln x| eps, at the level of the power's own rounding for the exponents used
+    here.
     """
     return jnp.exp(c * jnp.log(x))

@@ -1,4 +1,4 @@
-"""Validation of concrete arguments at public entry points (SPEC section 12).
+"""Validation of concrete arguments at public entry points (docs/contract.md §12).
 
 Inside jit/vmap the values are tracers and these checks do nothing: the physics carries regime
 codes instead. With concrete values (a user calling a public function directly) a bad argument

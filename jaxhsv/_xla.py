@@ -1,5 +1,4 @@
-"""XLA compiler flags and options that jaxhsv applies for shorter CPU compiles and faster loops
-(issue 10).
+"""XLA compiler flags and options that jaxhsv applies for shorter CPU compiles and faster loops.
 
 Two measures, one opt-out (``JAXHSV_XLA_FLAGS=0``):
 
@@ -12,30 +11,23 @@ run time is a fraction of a millisecond and their compile time seconds, so they 
 for a short compile (`POINT_OPTIONS`):
 
 - LLVM's optimisation level 0 (``xla_backend_optimization_level=0``): most of XLA:CPU's compile
-  time is LLVM optimising and generating code for the fused kernels (57 % of the forces' compile
-  in a ``perf`` profile), and O0 skips most of that. Measured on the 2-core machine, three
-  alternating runs each of ``benchmarks.bench_compile --child``: the forces 2.5-3.8 s -> 1.5-1.8
-  s, the EOM Jacobian 5.3-7.2 s -> 3.2-4.1 s, run times within the noise (0.2-0.4 ms and 0.9-2 ms
-  a call); ``jaxhsv trim --model fpm`` with an empty cache 15.0 s -> 11.2 s, its outputs equal to
-  1e-14 relative.
+  time is LLVM optimising and generating code for the fused kernels, and O0 skips most of that,
+  while a point program's run time stays within the noise and its outputs equal to rounding
+  (``python -m benchmarks.bench_compile`` compares the two).
 - XLA:CPU's classic elemental kernel emitter instead of its newer MLIR fusion emitters
-  (``xla_cpu_use_fusion_emitters=False``). Until 2026-12-24 this was a process-wide flag; it
-  roughly halves the point programs' compile (one ``bench_compile --child`` process each, the
-  2-core machine, 2026-12-24, with / without: the forces 0.44 / 1.08 s, ``jax.jacfwd`` of the
-  forces 1.76 / 4.76 s, the trim 3.76 / 6.14 s, the linearisation 2.64 / 4.30 s), but vectorised
-  kernels run slower with it (a vmapped database chunk 9.9 / 7.3 ms; over 10^6 points the
-  oblique-shock solver 0.074-0.079 / 0.040-0.048 s, the engine 0.59 / 0.39-0.40 s, US-76 in
-  float32 2x), so it is per program now (see below). Rollouts compile and run alike either way.
+  (``xla_cpu_use_fusion_emitters=False``): it compiles the point programs faster, but
+  vectorised kernels (a vmapped database chunk, the gas, engine and atmosphere functions over
+  large arrays) run slower with it, so it is a per-program option, not a process-wide flag.
+  Rollouts compile and run alike either way.
 
 The library's own batched physics-model programs -- the trim envelope's cores and the database
-chunks -- get the classic emitter only (`BULK_OPTIONS`): it compiles them in 7.0 instead of 10.7
-s (the 4x3 FPM envelope) and 1.75 instead of 2.7 s (a database chunk), and they run within about
-10 % either way. Everything else keeps XLA's defaults: rollouts, the gas, atmosphere and engine
+chunks -- get the classic emitter only (`BULK_OPTIONS`): for them it shortens the compile and
+leaves the run time within the noise. Everything else keeps XLA's defaults: rollouts, the gas, atmosphere and engine
 functions, and anything a user jits or vmaps around the model (the point programs are inlined
 there, so the user's program is compiled with the user's options; for your own program that is
-compiled once and run a few times, pass ``compiler_options=jaxhsv.fast_compile_options()``). At
-O0 a vmapped chunk of 4096 forces compiled in 1.8 s instead of 3.3 s but ran 3x slower. Only the
-CPU backend gets the options; other backends get none.
+compiled once and run a few times, pass ``compiler_options=jaxhsv.fast_compile_options()``). O0
+is not used for vmapped chunks: it compiles them faster but they run several times slower. Only
+the CPU backend gets the options; other backends get none.
 
 The process-wide flag:
 
@@ -45,18 +37,15 @@ analysis of one iteration) as one kernel (its ``SmallWhileLoopHoistingPass``), i
 the body as a graph of small kernels ("thunks") that the runtime dispatches one by one, and on
 two threads hands back and forth. The default threshold in jaxlib 0.10 is far smaller, so a
 rollout -- a loop over steps and Runge-Kutta stages whose body is one model evaluation -- pays
-the dispatch of a few hundred kernels per evaluation; its gradient's loops more, and on the
-2-core machine a process sometimes landed in a phase where the two runtime threads woke each
-other hundreds of times a call (gradient 2x slower; docs/performance.md). Measured on the 2-core
-machine (jaxlib 0.10.2, 2026-12-24, same code, separate processes): a 200-step FPM rollout
-11.4 -> 5.5 ms, its gradient 52-105 -> 17 ms (4.6-6.9x -> 3.0x the forward), the trim's run
-2.6 -> 1.2-1.6 ms; vmapped work is unchanged (its loop bodies are larger than 1 MB, so they keep
-the thunk runtime and its two threads): the chunked FPM 4.7-5.6e5 against 5.3-5.4e5 points/s,
-1,024 vmapped rollouts within 3 %. The cost: programs with a small loop compile longer,
-because the hoisted loop is one large function for LLVM -- the forces' Jacobian as a column
-loop 1.4 -> 2.2 s, the trim 2.9 -> 3.6 s, the linearisation 1.4 -> 2.4 s. The default rollout
-gradient's loops move 2e5-3e5 bytes an iteration (hoisted from a threshold of 3e5 on), so 1e6
-leaves room for more modes; vmapped loops over a batch are far above it. ``jax.jit``'s
+the dispatch of a few hundred kernels per evaluation; its gradient's loops more, and the two
+runtime threads can end up waking each other many times a call. As one kernel, a rollout, its
+gradient and the trim's loop run without that dispatch. Vmapped work is unchanged: its loop
+bodies are larger than 1 MB, so they keep the thunk runtime and its threads. The cost: programs
+with a small loop compile longer, because the hoisted loop is one large function for LLVM (the
+forces' Jacobian as a column loop, the trim, the linearisation). The default rollout gradient's
+loops move a few 1e5 bytes an iteration, so 1e6 leaves room for more modes; vmapped loops over
+a batch are far above it. ``python -m benchmarks.run --only analysis`` (rollouts) and
+``bench_compile`` time both sides (docs/performance.md). ``jax.jit``'s
 ``compiler_options`` cannot carry this map-typed option, so it is process-wide.
 
 The flag is appended to ``XLA_FLAGS`` when ``jaxhsv`` is imported, and only if all of these hold:
@@ -190,9 +179,9 @@ def fast_compile_options() -> dict:
 
     ``jax.jit(f, compiler_options=jaxhsv.fast_compile_options())`` compiles ``f`` with LLVM O0 and
     the classic kernel emitter on CPU: worth it for a program that is compiled once and run a few
-    times. Measured on the 2-core machine (docs/performance.md): the gradient of a 200-step FPM
-    rollout compiles in 3.7 s instead of 6.6 s and runs in 52 ms instead of 19 ms (2026-12-24); a
-    vmapped chunk of 4,096 force evaluations runs 3x slower, so keep the default for bulk work.
+    times: it compiles faster and runs slower (docs/performance.md compares both for a rollout's
+    gradient); a vmapped chunk of force evaluations runs several times slower, so keep the
+    default for bulk work.
     """
     return point_options() or {}
 
@@ -203,10 +192,10 @@ def bulk_compile_options() -> dict:
     ``JAXHSV_XLA_FLAGS=0``).
 
     ``jax.jit(jax.vmap(model.forces), compiler_options=jaxhsv.bulk_compile_options())`` compiles
-    with XLA:CPU's classic kernel emitter (module docstring): for the FPM's forces over 10^5
-    points 2.1-2.4 s instead of 3.3-4.0 s, at the same throughput within the run-to-run noise
-    (``benchmarks.bench_fpm`` runs on the 2-core machine, 2026-12-24). Not for the gas,
-    atmosphere or engine functions alone, whose vectorised kernels run up to 2x slower with it.
+    with XLA:CPU's classic kernel emitter (module docstring): for the FPM's forces over many
+    points it compiles faster at the same throughput within the run-to-run noise
+    (``benchmarks/bench_fpm.py`` times it). Not for the gas, atmosphere or engine functions
+    alone, whose vectorised kernels run slower with it.
     """
     return bulk_options() or {}
 

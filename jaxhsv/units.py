@@ -1,23 +1,23 @@
 """Physical constants and unit conversions, each with its source on the same line.
 
 US customary units throughout (ft, slug, s, lbf, degR), as in the Bolender-Doman literature
-(SPEC section 1). Everything here is a plain Python float so that importing the package never
+(docs/contract.md §1). Everything here is a plain Python float so that importing the package never
 creates a JAX array (which would fix its dtype before the user enables x64).
 """
 
 import math
 
 
-# --- base physical constants (SPEC section 1, [ours, standard]) ---------------------------------
-G0 = 32.174  # ft/s^2, standard gravity 9.80665 m/s^2 / 0.3048 (SPEC section 1)
+# --- base physical constants (docs/contract.md §1, [ours, standard]) ----------------------------
+G0 = 32.174  # ft/s^2, standard gravity 9.80665 m/s^2 / 0.3048
 G_PARKER = 32.17  # ft/s^2, gravity used by Parker et al. (2007) COM [parker]
-R_AIR = 1716.49  # ft*lbf/(slug*degR), specific gas constant of air (SPEC section 1)
-GAMMA = 1.4  # ratio of specific heats, calorically perfect air (SPEC section 1)
+R_AIR = 1716.49  # ft*lbf/(slug*degR), specific gas constant of air
+GAMMA = 1.4  # ratio of specific heats, calorically perfect air
 CP_AIR = GAMMA * R_AIR / (GAMMA - 1.0)  # ft*lbf/(slug*degR), c_p = gamma R/(gamma-1)
-BTU_TO_FT_LBF = 778.169  # ft*lbf per BTU (International Table BTU) (SPEC section 1)
-SLUG_TO_LBM = 32.174  # lbm per slug (SPEC section 1)
+BTU_TO_FT_LBF = 778.169  # ft*lbf per BTU (International Table BTU)
+SLUG_TO_LBM = 32.174  # lbm per slug (g0 in ft/s^2)
 
-# Sutherland's law mu = MU_REF (T/T_REF)^1.5 (T_REF + S)/(T + S) (SPEC section 1)
+# Sutherland's law mu = MU_REF (T/T_REF)^1.5 (T_REF + S)/(T + S) (docs/contract.md §1)
 SUTHERLAND_MU_REF = 3.584e-7  # slug/(ft*s)  (= 1.716e-5 Pa*s)
 SUTHERLAND_T_REF = 491.67  # degR (273.15 K)
 SUTHERLAND_S = 198.72  # degR (110.4 K)

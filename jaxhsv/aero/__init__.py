@@ -1,4 +1,4 @@
-"""jaxhsv.aero: inviscid panels, unsteady piston terms, viscous friction (SPEC section 6)."""
+"""jaxhsv.aero: inviscid panels, unsteady piston terms, viscous friction (docs/contract.md §6)."""
 
 from ._inviscid import (
     SurfaceState as SurfaceState,

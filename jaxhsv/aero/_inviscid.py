@@ -1,6 +1,6 @@
 """Steady inviscid surface pressures: shock/expansion panels and the Chavez-Schmidt aftbody.
 
-Paper section 2.2.1, SPEC section 6.1. Every function is elementwise for one point; batch with
+Paper section 2.2.1, docs/contract.md §6.1. Every function is elementwise for one point; batch with
 ``jax.vmap``. Pressures psf, temperatures degR, densities slug/ft^3, speeds ft/s, lengths ft.
 """
 
@@ -36,7 +36,7 @@ def panel_state(M_inf, p_inf, T_inf, delta, gamma=units.GAMMA) -> SurfaceState:
     Args:
         M_inf: freestream Mach [-] (> 1). p_inf: [psf]. T_inf: [degR].
         delta: turning angle [rad]; > 0 compression (weak oblique shock), < 0 Prandtl-Meyer
-            expansion through |delta|, 0 the freestream (SPEC section 6.1).
+            expansion through |delta|, 0 the freestream (docs/contract.md §6.1).
         gamma: ratio of specific heats.
 
     Returns:
@@ -87,7 +87,7 @@ def chavez_schmidt_pressure(s, p_e, p_inf, L_a):
     Returns:
         Pressure [psf]; p(0) = p_e, p(L_a) = p_inf.
 
-    Source: Chavez & Schmidt (1994) distribution as used by Bolender & Doman; SPEC section 6.1.
+    Source: Chavez & Schmidt (1994) distribution as used by Bolender & Doman; docs/contract.md §6.1.
     """
     return p_e / (1.0 + (s / L_a) * (p_e / p_inf - 1.0))
 
@@ -105,7 +105,7 @@ def chavez_schmidt_integrals(p_e, p_inf, L_a):
     Returns:
         (I0 [lbf/ft per ft of span... i.e. psf*ft], I1 [psf*ft^2]).
 
-    Source: ours, exact integration of SPEC section 6.1's distribution.
+    Source: ours, exact integration of docs/contract.md §6.1's distribution.
     """
     r = p_e / p_inf
     g, h = _log_ratio_series(r - 1.0)

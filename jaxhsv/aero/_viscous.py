@@ -1,8 +1,8 @@
-"""Viscous skin friction by Eckert's reference-temperature method (paper 2.2.3, SPEC 6.3).
+"""Viscous skin friction by Eckert's reference-temperature method (paper 2.2.3, docs/contract.md §6.3).
 
 The paper's eq. 18 prints T* = T[1 + M^2 + 0.58(T_w/T - 1)] (a misprint: the M^2 coefficient is
 0.032) and eq. 19 uses the freestream dynamic pressure; we use Eckert's formula with the edge
-state and the reference-state dynamic pressure, as SPEC 6.3 prescribes.
+state and the reference-state dynamic pressure, as docs/contract.md §6.3 prescribes.
 """
 
 import math
@@ -19,13 +19,13 @@ def eckert_temperature(T_e, M_e, T_w):
     Args:
         T_e: edge temperature [degR] (> 0). M_e: edge Mach [-]. T_w: wall temperature [degR].
 
-    Source: Eckert (1955); SPEC section 6.3 (the paper's eq. 18 misprints 0.032 M^2 as M^2).
+    Source: Eckert (1955); docs/contract.md §6.3 (the paper's eq. 18 misprints 0.032 M^2 as M^2).
     """
     return T_e * (1.0 + 0.032 * M_e * M_e + 0.58 * (T_w / T_e - 1.0))
 
 
 def sutherland_mu(T):
-    """Sutherland viscosity [slug/(ft s)] at T [degR] (SPEC section 1 constants)."""
+    """Sutherland viscosity [slug/(ft s)] at T [degR] (docs/contract.md §1 constants)."""
     t = T / units.SUTHERLAND_T_REF
     return (units.SUTHERLAND_MU_REF * t * jnp.sqrt(t)  # t^1.5 without a pow
             * (units.SUTHERLAND_T_REF + units.SUTHERLAND_S) / (T + units.SUTHERLAND_S))
@@ -36,7 +36,7 @@ RE_MIN = 10.0  # ours: floor on Re*_s so log10(Re) stays positive at the leading
 
 def _reference_state(p_e, T_e, M_e, T_w):
     """Eckert's reference state (T* [degR], rho* [slug/ft^3], mu* [slug/(ft s)]) at the edge
-    pressure (SPEC section 6.3), shared by `skin_friction` and `panel_skin_friction`."""
+    pressure (docs/contract.md §6.3), shared by `skin_friction` and `panel_skin_friction`."""
     T_star = eckert_temperature(T_e, M_e, T_w)
     return T_star, p_e / (units.R_AIR * T_star), sutherland_mu(T_star)
 
@@ -54,7 +54,7 @@ def skin_friction(p_e, T_e, M_e, V_e, s, T_w, friction="turbulent"):
     Returns:
         (tau_w [psf], Re*_s [-], C_f* [-]).
 
-    Source: SPEC section 6.3; rho* from the perfect-gas law at the edge pressure, mu* from
+    Source: docs/contract.md §6.3; rho* from the perfect-gas law at the edge pressure, mu* from
     Sutherland, Re*_s = rho* V_e s / mu*. Re* is floored at RE_MIN (ours) so C_f stays finite.
     """
     _, rho_star, mu_star = _reference_state(p_e, T_e, M_e, T_w)
@@ -87,7 +87,7 @@ def panel_skin_friction(p_e, T_e, M_e, V_e, log10_s, T_w, friction="turbulent"):
     Returns:
         (q* (...,) [psf], C_f* (..., n) [-]); tau_w = q*[..., None] * C_f*.
 
-    Source: SPEC section 6.3, as `skin_friction` (Re* floored at RE_MIN, i.e. log10 Re* >= 1).
+    Source: docs/contract.md §6.3, as `skin_friction` (Re* floored at RE_MIN, i.e. log10 Re* >= 1).
     """
     _, rho_star, mu_star = _reference_state(p_e, T_e, M_e, T_w)
     log10_unit_re = jnp.log10(rho_star * V_e / mu_star)  # [log10 (1/ft)]

@@ -1,4 +1,4 @@
-"""Trim, linearisation, poles/zeros, modal analysis and LQR (SPEC section 10)."""
+"""Trim, linearisation, poles/zeros, modal analysis and LQR (docs/contract.md §10)."""
 
 from ._control import LQRResult as LQRResult, bryson as bryson, lqr as lqr
 from ._envelope import (

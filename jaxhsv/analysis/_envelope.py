@@ -1,4 +1,4 @@
-"""Linear models across a Mach x altitude envelope (issue 12, SPEC sections 10 and 12).
+"""Linear models across a Mach x altitude envelope (issue 12, docs/contract.md §10, §12).
 
 ``linearize_envelope`` trims the whole grid in one compiled call (``trim_envelope``: a scan over
 the Mach rows, a vmap over the altitudes, continuation in Mach) and takes the linear model at
@@ -56,7 +56,7 @@ _UNITS = {
     "V": "ft/s",
     "h": "ft",
     "converged": "bool",
-    "A": "SPEC section 1 state units per s",
+    "A": "docs/contract.md §1 state units per s",
     "B": "state units per s per input unit",
     "C": "output units per state unit",
     "D": "-",
@@ -323,7 +323,7 @@ def linearize_envelope(
             non-finite values.
 
     References:
-        SPEC section 10; issue 12.
+        docs/contract.md §10; issue 12.
     """
     ms = _check_axis("mach", mach, 1.0, None, True)
     hs = _check_axis("altitude", altitude, -16404.0, 282152.0, False, unit="ft")
@@ -639,7 +639,7 @@ def _unit(name):
 
 
 def envelope_provenance(model, machs, altitudes, options=None, extra=None) -> dict:
-    """Provenance block of an envelope file (SPEC section 12): versions, the model's
+    """Provenance block of an envelope file (docs/contract.md §12): versions, the model's
     parameters and options, the grid and the trim options."""
     from ..data import io as dio
 
@@ -795,7 +795,7 @@ def save_envelope_mat(path, env: LinearEnvelope, provenance: dict | None = None)
     (n_m x n_h); ``eta`` (n_m x n_h x n_modes); ``poles`` and ``zeros_delta_e_V`` etc.
     (n_m x n_h x n, complex, NaN-padded); ``state_names``, ``input_names``, ``output_names``
     (cell arrays); ``header_json`` (the provenance and failures as JSON text). Units as the
-    ``.npz`` file (SPEC section 1: ft, s, rad).
+    ``.npz`` file (docs/contract.md §1: ft, s, rad).
     """
     import scipy.io
 

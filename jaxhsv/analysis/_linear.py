@@ -1,4 +1,4 @@
-"""Linearisation, poles, transmission zeros and mode classification (SPEC section 10).
+"""Linearisation, poles, transmission zeros and mode classification (docs/contract.md §10).
 
 A and B are exact Jacobians of the equations of motion (``jax.jacfwd``), from the compiled
 kernel ``dynamics.eom_jacobian_jit`` that the trim's iterations also call, so a trim followed by
@@ -27,7 +27,7 @@ class StateSpace(eqx.Module):
     """Linear model xdot = A dx + B du, y = C dx + D du about (x0, u0).
 
     Attributes:
-        A: (n, n) [SPEC section 1 state units per s]; B: (n, 2); C: (4, n); D: (4, 2).
+        A: (n, n) [docs/contract.md §1 state units per s]; B: (n, 2); C: (4, n); D: (4, 2).
         x0: operating state (n,); u0: operating input (2,).
         fd_max_rel_diff: largest relative difference between the AD and central-difference
             Jacobians [A B] (see ``linearize``); NaN unless ``linearize(..., check=True)``.
@@ -113,7 +113,7 @@ def _fd_check_kernel(model, x0, u0, A, B, steps):
 
 def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = False
               ) -> StateSpace:
-    """Linearise the equations of motion of SPEC section 8 about an operating point.
+    """Linearise the equations of motion of docs/contract.md §8 about an operating point.
 
     Args:
         model: any ``AbstractModel``.
@@ -139,7 +139,7 @@ def linearize(model: AbstractModel, operating_point, u=None, *, check: bool = Fa
         ValueError: wrong state/input shapes or a non-converged TrimResult.
 
     References:
-        SPEC section 10.
+        docs/contract.md §10.
     """
     if isinstance(operating_point, TrimResult):
         if (is_concrete(operating_point.result) and operating_point.result.ndim == 0

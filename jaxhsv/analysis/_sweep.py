@@ -228,11 +228,10 @@ def _classify_eig(lam, vl, vr) -> ModalSummary:
     best = jnp.full((src.shape[1],), neg).at[full].set(0.0)
     choice = []
     for j in range(n):
-        v1 = G[:, j]
-        v2 = G[:, j] + G[:, partner[j]]
-        c1 = jnp.where(src1 >= 0, best[jnp.maximum(src1, 0)] + v1[None, :], neg)
-        c2 = jnp.where(src2 >= 0, best[jnp.maximum(src2, 0)] + v2[None, :], neg)
-        cand = jnp.where(size[j] == 1, c1, c2)
+        one = size[j] == 1
+        val = jnp.where(one, G[:, j], G[:, j] + G[:, partner[j]])
+        pred = jnp.where(one, src1, src2)  # predecessors for this item's size
+        cand = jnp.where(pred >= 0, best[jnp.maximum(pred, 0)] + val[None, :], neg)
         choice.append(jnp.argmax(cand, axis=1))
         best = jnp.where(size[j] == 0, best, jnp.max(cand, axis=1))
     t = jnp.asarray(empty)

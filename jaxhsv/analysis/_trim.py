@@ -1,4 +1,4 @@
-"""Trim: steady, wings-level, constant-altitude flight (SPEC section 10).
+"""Trim: steady, wings-level, constant-altitude flight (docs/contract.md §10).
 
 Unknowns (alpha, delta_e, phi, eta_1..n) with Q = 0, theta = alpha (gamma = 0), eta_dot = 0.
 Residuals, each scaled to a dimensionless number of order one per unit error (ours):
@@ -102,7 +102,7 @@ class TrimResult(eqx.Module):
         V: airspeed [ft/s]; h: altitude [ft]; mach: V / a(h) [-].
         x: trim state, shape (..., 5 + 2 n_modes); u: trim input (delta_e, phi), shape (..., 2).
         residual: scaled residuals (module docstring), shape (..., 3 + n_modes).
-        xdot: the raw state derivative at the trim (SPEC section 8 units).
+        xdot: the raw state derivative at the trim (docs/contract.md §8 units).
         residual_norm: max |residual| [-].
         iterations: solver steps taken.
         result: ``TrimCode`` (int32).
@@ -646,7 +646,7 @@ def trim(
     solver=None,
     tol: float | None = None,
 ) -> TrimResult:
-    """Trim ``model`` for steady level flight at (Mach or V, altitude) (SPEC section 10).
+    """Trim ``model`` for steady level flight at (Mach or V, altitude) (docs/contract.md §10).
 
     Args:
         model: any ``AbstractModel`` (n_modes = 0 solves for alpha, delta_e, phi only).
@@ -674,7 +674,7 @@ def trim(
         TrimError: with ``throw=True`` when the result is not ``SUCCESS``.
 
     References:
-        SPEC section 10; Levenberg (1944), Marquardt (1963); the implicit function theorem
+        docs/contract.md §10; Levenberg (1944), Marquardt (1963); the implicit function theorem
         for the derivatives (``_implicit_solve``).
     """
     bounds = TrimBounds() if bounds is None else bounds
@@ -774,7 +774,7 @@ def trim_envelope(
         ValueError: bad Mach/altitude/velocity values or shapes.
 
     References:
-        SPEC section 10 ("vmappable over an envelope").
+        docs/contract.md §10 ("vmappable over an envelope").
     """
     if (machs is None) == (velocities is None):
         raise ValueError("give exactly one of machs= or velocities= (ft/s)")

@@ -1,6 +1,6 @@
 """jaxhsv.atmosphere: U.S. Standard Atmosphere 1976 and Parker's exponential density model.
 
-See ``docs/atmosphere.md``. Public API (SPEC section 2, docs/architecture.md):
+See ``docs/atmosphere.md``. Public API (docs/contract.md §2, docs/architecture.md):
 
 - :func:`us76` -- US76 state (T degR, p psf, rho slug/ft^3, a ft/s, mu slug/(ft*s)) at a
   geometric altitude in ft.

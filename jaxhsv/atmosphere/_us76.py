@@ -1,6 +1,6 @@
 """U.S. Standard Atmosphere 1976 (0-86 km) and Parker's exponential density model.
 
-SPEC section 2. The seven lower layers of the 1976 standard are defined in *geopotential*
+docs/contract.md §2. The seven lower layers of the 1976 standard are defined in *geopotential*
 altitude H by a base temperature and a constant lapse rate; pressure follows from the
 hydrostatic equation integrated exactly in each layer. The base pressures below are computed
 once from those definitions (NumPy, at import, so no JAX array is created) and agree with the
@@ -73,7 +73,8 @@ _H_BASE, _T_BASE, _LAPSE, _P_BASE = (
     tuple(float(v) for v in a) for a in (_H_BASE, _T_BASE, _LAPSE, _P_BASE)
 )
 
-# Valid range of the geometric altitude input [ft] (SPEC section 2; -5 km ... 86 km rounded inward).
+# Valid range of the geometric altitude input [ft] (docs/contract.md §2; -5 km ... 86 km rounded
+# inward).
 H_MIN_FT = -16404.0
 H_MAX_FT = 282152.0
 
@@ -82,7 +83,7 @@ _KM_PER_FT = units.FT_TO_M / 1000.0
 _RHO_SI_TO_US = 1.0 / units.SLUG_FT3_TO_KG_M3
 _P_SI_TO_US = 1.0 / units.PSF_TO_PA
 
-# Parker et al. (2007) exponential density model [parker], SPEC section 2
+# Parker et al. (2007) exponential density model [parker], docs/contract.md §2
 PARKER_RHO0 = 6.7429e-5  # slug/ft^3
 PARKER_H0 = 85000.0  # ft
 PARKER_HS = 21358.8  # ft
@@ -96,7 +97,7 @@ class AtmosphereState(eqx.Module):
         p: static pressure [lbf/ft^2].
         rho: density [slug/ft^3].
         a: speed of sound [ft/s].
-        mu: dynamic viscosity [slug/(ft*s)] (Sutherland's law, SPEC section 1).
+        mu: dynamic viscosity [slug/(ft*s)] (Sutherland's law, docs/contract.md §1).
         regime: int32 ``jaxhsv.Regime`` flags: ``ATMOSPHERE_RANGE`` outside
             [-16,404 ft, 282,152 ft] (then every field is NaN), ``NONFINITE_INPUT`` for NaN/inf.
     """
@@ -132,7 +133,7 @@ def sutherland(T_R):
         ValueError: concrete ``T_R`` that is non-finite or <= 0.
 
     References:
-        SPEC section 1; Sutherland (1893); White, *Viscous Fluid Flow*, 3rd ed., eq. 1-36 and
+        docs/contract.md §1; Sutherland (1893); White, *Viscous Fluid Flow*, 3rd ed., eq. 1-36 and
         Table 1-2 (the constants for air).
     """
     check_range("T_R", T_R, 0.0, None, lo_open=True, unit="degR")
@@ -164,7 +165,7 @@ def geopotential_km(h_ft):
         Geopotential altitude [km'] (same dtype).
 
     References:
-        US76 eq. 18 with r0 = 6356.766 km (= 20,855,531 ft), SPEC section 2.
+        US76 eq. 18 with r0 = 6356.766 km (= 20,855,531 ft), docs/contract.md §2.
     """
     z = _as_float(h_ft) * _KM_PER_FT
     return R0_KM * z / (R0_KM + z)
@@ -287,7 +288,7 @@ def us76(h_ft):
 
     References:
         U.S. Standard Atmosphere, 1976 (NOAA-S/T 76-1562), sections 1.2-1.3, Table 4;
-        SPEC section 2. Check value (SPEC): 85,000 ft gives rho = 6.7434e-5 slug/ft^3,
+        docs/contract.md §2, whose check value is: 85,000 ft gives rho = 6.7434e-5 slug/ft^3,
         a = 980.95 ft/s, T = 400.42 degR, p = 46.350 psf.
     """
     check_range("h_ft", h_ft, H_MIN_FT, H_MAX_FT, unit="ft")
@@ -312,7 +313,7 @@ def exponential(h_ft):
 
     References:
         Parker, Serrani, Yurkovich, Bolender, Doman, "Control-oriented modeling of an
-        air-breathing hypersonic vehicle", JGCD 30(3), 2007 [parker]; SPEC section 2.
+        air-breathing hypersonic vehicle", JGCD 30(3), 2007 [parker]; docs/contract.md §2.
     """
     check_finite("h_ft", h_ft)
     h = _as_float(h_ft)

@@ -1,4 +1,4 @@
-"""``jaxhsv linearize``: A, B at trim, poles, zeros and modes (SPEC section 10)."""
+"""``jaxhsv linearize``: A, B at trim, poles, zeros and modes (docs/contract.md §10)."""
 
 import os
 
@@ -14,7 +14,7 @@ def add_parser(subparsers):
         help="linearise at trim: A, B, poles, transmission zeros, modes",
         description="Linearise the equations of motion at the trim (jax.jacfwd), with poles, "
         "SISO transmission zeros for inputs delta_e, phi and outputs V, h, gamma, alpha, and "
-        "the classified modes (SPEC §10). JSON: every mode has 'stable' and 'max_real_part', and "
+        "the classified modes (docs/contract.md §10). JSON: every mode has 'stable' and 'max_real_part', and "
         "'stability' maps mode name -> stable.",
     )
     add_condition_args(p)

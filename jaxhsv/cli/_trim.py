@@ -1,4 +1,4 @@
-"""``jaxhsv trim``: steady level-flight trim of a model (SPEC section 10)."""
+"""``jaxhsv trim``: steady level-flight trim of a model (docs/contract.md §10)."""
 
 from ._common import print_json
 from ._trimargs import add_condition_args, solve_trim, trim_dict
@@ -8,7 +8,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser(
         "trim",
         help="trim for steady level flight (alpha, delta_e, phi, eta)",
-        description="Trim at (Mach or V, altitude): Q = 0, gamma = 0, eta_dot = 0 (SPEC §10).",
+        description="Trim at (Mach or V, altitude): Q = 0, gamma = 0, eta_dot = 0 (docs/contract.md §10).",
     )
     add_condition_args(p)
     p.set_defaults(func=run)

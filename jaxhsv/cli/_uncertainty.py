@@ -62,7 +62,11 @@ def parse_vary(items) -> dict:
         name, text = (s.strip() for s in item.split("=", 1))
         if not name:
             raise ValueError(f"--vary {item!r} has no NAME (expected NAME=PCT, e.g. x_cg=2)")
-        resolved = resolve_name(name)
+        try:
+            resolved = resolve_name(name)
+            resolve_vary({resolved: 1.0})  # a scalar parameter
+        except ValueError as exc:
+            raise ValueError(f"--vary {item}: {str(exc).removeprefix('vary: ')}") from None
         try:
             pct = float(text)
         except ValueError:
@@ -76,7 +80,6 @@ def parse_vary(items) -> dict:
                              f"{given[resolved]}); give each parameter once")
         out[resolved] = pct
         given[resolved] = item
-    resolve_vary(out)  # scalar parameters only
     return out
 
 

@@ -1,4 +1,4 @@
-"""Sampling designs for aerodynamic databases (paper Table 1; SPEC sections 9, 12).
+"""Sampling designs for aerodynamic databases (paper Table 1; docs/contract.md §9, §12).
 
 A ``Design`` names the sampled variables with their ranges, the values of the variables held
 fixed, and how points are drawn: ``"halton"`` (scrambled Halton, the default), ``"lhs"`` (Latin
@@ -8,7 +8,7 @@ index range ``[start, stop)`` is computed on its own, so chunked and resumed gen
 bit-identical points with memory flat in the number of samples; ``lhs`` needs the whole design
 (O(n * d) memory).
 
-Variables (internal units, SPEC section 1): ``V`` [ft/s] *or* ``Ma`` [-] (speed; if ``Ma`` the
+Variables (internal units, docs/contract.md §1): ``V`` [ft/s] *or* ``Ma`` [-] (speed; if ``Ma`` the
 generator converts with the model's speed of sound), ``h`` [ft], ``alpha`` [rad], ``Q`` [rad/s],
 ``delta_e`` [rad], ``phi`` [-], ``eta1..3`` [ft*slug^0.5], ``eta_dot1..3`` [ft*slug^0.5/s].
 Unsampled variables take ``fixed`` values (defaults: ``DEFAULT_FIXED``).
@@ -29,7 +29,7 @@ from ..models._terms import VARIABLES
 METHODS = ("halton", "lhs", "uniform", "grid")
 
 # Values of unsampled variables [ours]: the paper's trim condition (Table 7: Mach 8 at
-# 85,000 ft; V = 8 * 980.95 ft/s with the US76 speed of sound, SPEC section 2), rigid, no rates.
+# 85,000 ft; V = 8 * 980.95 ft/s with the US76 speed of sound, docs/contract.md §2), rigid, no rates.
 DEFAULT_FIXED = {
     "V": 7847.6,
     "h": 85000.0,

@@ -24,7 +24,7 @@ are the same whatever the number of processes (tested).
 Per-sample outputs: the inputs (``V, Ma, h, alpha, Q, delta_e, phi, eta1..3, eta_dot1..3``),
 ``L, D, T, M, N1..N{n_modes}``, ``qbar``, ``regime`` and the coefficients
 ``C_L = L/(qbar S)``, ``C_D``, ``C_T`` likewise, ``C_M = (M - z_T T)/(qbar S c_ref)``,
-``C_Ni = N_i/(qbar S)`` (paper eq. 29 inverted; SPEC section 9).
+``C_Ni = N_i/(qbar S)`` (paper eq. 29 inverted; docs/contract.md §9).
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ MIN_CHUNK = 2048
 #: Compiled chunk programs of this process, by everything that shapes them (see _Runner).
 _PROGRAMS: dict = {}
 
-# [parker] defaults, SPEC section 9, used when the model provides no reference quantities.
+# [parker] defaults, docs/contract.md §9, used when the model provides no reference quantities.
 DEFAULT_S = 17.0  # ft^2/ft
 DEFAULT_C_REF = 17.0  # ft
 DEFAULT_Z_T = 8.36  # ft
@@ -110,7 +110,7 @@ def reference_quantities(model, S=None, c_ref=None, z_T=None) -> tuple[float, fl
 
 def _density(model, h, F):
     """Freestream density from the model: ``model.density(h)``, else ``extras['rho']`` /
-    ``extras['qbar']``-consistent, else US76 (the atmosphere of SPEC section 2)."""
+    ``extras['qbar']``-consistent, else US76 (the atmosphere of docs/contract.md §2)."""
     if hasattr(model, "density"):
         return model.density(h)
     if "rho" in F.extras:
@@ -356,7 +356,7 @@ def _n_invalid(arrs: dict) -> int:
 
 
 def provenance(model, design: Design, n: int, dtype, S, c, zT, extra=None) -> dict:
-    """The provenance block of a database header (SPEC section 12)."""
+    """The provenance block of a database header (docs/contract.md §12)."""
     prov = {
         **dio.model_provenance(model),
         "design": design.to_dict(),

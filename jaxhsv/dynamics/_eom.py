@@ -1,4 +1,4 @@
-"""Longitudinal equations of motion of a flexible air-breathing hypersonic vehicle (SPEC section 8).
+"""Longitudinal equations of motion of a flexible air-breathing hypersonic vehicle (docs/contract.md §8).
 
 The paper's eq. 26 with its misprints corrected (q_dot = M/I_yy, theta_dot = Q), flat Earth,
 constant g, written once for any ``AbstractModel`` (the physics-based model or a curve fit).
@@ -25,7 +25,7 @@ def state_names(n_modes: int) -> tuple[str, ...]:
         n_modes: number of elastic modes (0 for a rigid model, 3 for the flexible models).
 
     Returns:
-        Tuple of state names (SPEC section 1 order).
+        Tuple of state names (docs/contract.md §1 order).
     """
     out = list(RIGID_STATES)
     for i in range(1, n_modes + 1):
@@ -34,7 +34,7 @@ def state_names(n_modes: int) -> tuple[str, ...]:
 
 
 def state_units(n_modes: int) -> tuple[str, ...]:
-    """Units of the states of ``state_names(n_modes)`` (eta in ft*slug^0.5, SPEC section 1)."""
+    """Units of the states of ``state_names(n_modes)`` (eta in ft*slug^0.5, docs/contract.md §1)."""
     out = [STATE_UNITS[s] for s in RIGID_STATES]
     for _ in range(n_modes):
         out += ["ft*slug^0.5", "ft*slug^0.5/s"]
@@ -69,7 +69,7 @@ def split_state(x, n_modes: int):
 
 
 def eom_and_forces(model: AbstractModel, x, u) -> tuple[jax.Array, Forces]:
-    """State derivative and the forces it came from (SPEC section 8).
+    """State derivative and the forces it came from (docs/contract.md §8).
 
     Args:
         model: any ``AbstractModel``.
@@ -82,7 +82,7 @@ def eom_and_forces(model: AbstractModel, x, u) -> tuple[jax.Array, Forces]:
         validity flags at this point.
 
     References:
-        Paper eq. 26 corrected as in SPEC section 8 (q_dot = M/I_yy, theta_dot = Q).
+        Paper eq. 26 corrected as in docs/contract.md §8 (q_dot = M/I_yy, theta_dot = Q).
     """
     x = jnp.asarray(x)
     dt = jnp.result_type(x, float)
@@ -114,7 +114,7 @@ def eom_and_forces(model: AbstractModel, x, u) -> tuple[jax.Array, Forces]:
 
 
 def eom(model: AbstractModel, x, u) -> jax.Array:
-    """State derivative xdot = f(x, u) of SPEC section 8 for any model.
+    """State derivative xdot = f(x, u) of docs/contract.md §8 for any model.
 
     Args:
         model: any ``AbstractModel`` (n_modes elastic modes).
@@ -127,7 +127,7 @@ def eom(model: AbstractModel, x, u) -> jax.Array:
         are NaN, so xdot is NaN (the regime is available from ``eom_and_forces``).
 
     References:
-        Paper eq. 26 with the misprints corrected (SPEC section 8).
+        Paper eq. 26 with the misprints corrected (docs/contract.md §8).
     """
     return eom_and_forces(model, x, u)[0]
 
@@ -146,7 +146,7 @@ def eom_jacobian(model: AbstractModel, x, u):
 
     Args:
         model: any ``AbstractModel``.
-        x: state (5 + 2 n_modes,) in SPEC section 1 units; u: input (delta_e [rad], phi [-]).
+        x: state (5 + 2 n_modes,) in docs/contract.md §1 units; u: input (delta_e [rad], phi [-]).
 
     Returns:
         (xdot (n,), A = d xdot/dx (n, n), B = d xdot/du (n, 2), regime int32 flags at (x, u)).

@@ -1,4 +1,4 @@
-"""Differentiable, batchable rollouts of the nonlinear equations of motion (SPEC section 10).
+"""Differentiable, batchable rollouts of the nonlinear equations of motion (docs/contract.md §10).
 
 Built on diffrax. Defaults are chosen so that ``jax.vmap`` and reverse-mode differentiation are
 cheap and reproducible: a fixed-step explicit Runge-Kutta method (Tsit5 by default) with a fixed
@@ -80,7 +80,7 @@ class SimulationResult(eqx.Module):
 
     Attributes:
         ts: saved times, shape (n_save,) [s].
-        xs: states at ``ts``, shape (n_save, n_x) (SPEC section 1 order and units).
+        xs: states at ``ts``, shape (n_save, n_x) (docs/contract.md §1 order and units).
         us: inputs applied at ``ts``, shape (n_save, 2) (delta_e [rad], phi [-]).
         regime: OR of the model's regime flags over the saved points (int32).
         result: ``SimCode`` bits (int32), 0 when the rollout stayed valid throughout.
@@ -126,13 +126,13 @@ def simulate(
     max_steps: int | None = None,
     envelope: Envelope | None = None,
 ) -> SimulationResult:
-    """Roll the nonlinear model of SPEC section 8 forward in time.
+    """Roll the nonlinear model of docs/contract.md §8 forward in time.
 
     The applied input is ``u(t, x) = open_loop(t) + feedback(t, x)`` (either part optional).
 
     Args:
         model: any ``AbstractModel``.
-        x0: initial state, shape (5 + 2 n_modes,) (SPEC section 1 order and units).
+        x0: initial state, shape (5 + 2 n_modes,) (docs/contract.md §1 order and units).
         t_final: duration [s] (> 0, a Python number: it fixes the step count).
         inputs: open-loop input: a constant (2,) array (delta_e [rad], phi [-]), an array
             (n_t, 2) on ``input_times`` (linearly interpolated), or a callable ``t -> u``.
@@ -169,7 +169,7 @@ def simulate(
         ValueError: concrete bad ``x0`` shape or non-finite values, ``t_final`` or ``dt`` <= 0.
 
     References:
-        SPEC sections 8 and 10; diffrax (Kidger 2021) for the integrators and adjoints.
+        docs/contract.md §8, §10; diffrax (Kidger 2021) for the integrators and adjoints.
     """
     import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
 

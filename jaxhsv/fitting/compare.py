@@ -7,7 +7,7 @@ error on training and held-out data) next to the paper's quoted fitting errors (
 with ``jaxhsv.analysis.trim`` and reports the trim against Table 7 and, where
 ``jaxhsv.analysis.linearize`` exists, the poles; it also reports the raw state derivative of
 each model *at* the Table 7 trim point (how far a model is from trimming there -- for the
-paper's own coefficient set, SPEC section 9).
+paper's own coefficient set, docs/contract.md §9).
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ def _markdown(d) -> str:
 
 
 def table7_state(n_modes: int = 3, speed_of_sound=None):
-    """The paper's Table 7 trim as (x, u) arrays (SPEC section 1 state order); V from
+    """The paper's Table 7 trim as (x, u) arrays (docs/contract.md §1 state order); V from
     ``speed_of_sound(85,000 ft)`` (default US76)."""
     import jax.numpy as jnp
 

@@ -1,4 +1,4 @@
-"""jaxhsv.gas: gas-dynamics primitives of a calorically perfect gas (SPEC section 3).
+"""jaxhsv.gas: gas-dynamics primitives of a calorically perfect gas (docs/contract.md §3).
 
 All functions are elementwise (any shapes that broadcast), jit/vmap/grad-safe, keep the input
 dtype, take ``gamma`` (default 1.4) as a keyword, and use radians. See ``docs/gas.md`` for the

@@ -115,7 +115,7 @@ _PM_ITERS = 4  # Halley steps of the inverse Prandtl-Meyer function [ours]: meas
 # with 40 Newton steps to 3e-14 (relative) for nu < 0.99 nu_max and gamma in [1.05, 1.67] (6 Newton
 # steps: 2e-15; 4 Newton steps: 3e-8); closer to nu_max (M > ~1e5) the problem itself is
 # conditioned as eps nu_max/(nu_max - nu). Each step costs two atan and an exp, so 4 Halley
-# steps cost two thirds of 6 Newton steps (issue 10).
+# steps cost two thirds of 6 Newton steps.
 
 
 def _inverse_pm_solve(nu, gamma):
@@ -200,8 +200,8 @@ def _pm_start_coeffs(g: float):
 
 def _inverse_pm_solve_static(nu, g: float):
     """`_inverse_pm_solve` for a Python-float gamma: the fitted start of `_pm_start_coeffs`,
-    then `_PM_STATIC_ITERS` Halley step(s) instead of `_PM_ITERS` from the asymptotes [ours,
-    issue 10]. Agrees with the traced-gamma solver to rounding (tests/test_gas_expansion.py)."""
+    then `_PM_STATIC_ITERS` Halley step(s) instead of `_PM_ITERS` from the asymptotes [ours].
+    Agrees with the traced-gamma solver to rounding (tests/test_gas_expansion.py)."""
     k = (g + 1.0) / (g - 1.0)
     numax = 0.5 * math.pi * (math.sqrt(k) - 1.0)
     tiny = jnp.finfo(nu.dtype).tiny
@@ -235,7 +235,8 @@ def _inverse_pm_static_jvp(g, primals, tangents):
 
 def _static_pow(x, c: float):
     """x**c for x > 0 and a Python-float exponent: x^(n/2) by squarings and one sqrt when 2c is a
-    small integer n (T^3.5 and T^2.5 for gamma = 1.4), else exp(c log x) (issue 10)."""
+    small integer n (T^3.5 and T^2.5 for gamma = 1.4), else exp(c log x), both cheaper than
+    XLA:CPU's float64 ``power``."""
     n = round(2.0 * c)
     if abs(2.0 * c - n) >= 1e-12 or not 0 < n <= 16:
         return pos_pow(x, c)
@@ -307,7 +308,7 @@ def inverse_prandtl_meyer(nu, gamma=1.4):
 @top_jit(static_argnames=("static_gamma",))
 def _expansion_unchecked(M1, dtheta, gamma, static_gamma=None):
     # static_gamma: the same gamma as a Python float, when the caller has it (the FPM's turns):
-    # then the inverse starts from a fitted guess and the powers are products (issue 10)
+    # then the inverse starts from a fitted guess and the powers are products
     M1, dtheta, gamma = as_float(M1, dtheta, gamma)
     M1, dtheta = jnp.broadcast_arrays(M1, dtheta)
     finite = jnp.isfinite(M1) & jnp.isfinite(dtheta) & jnp.isfinite(gamma)

@@ -318,7 +318,7 @@ def _oblique_unchecked(M1, theta, gamma):
     in_quadrant = (theta >= 0) & (theta < 0.5 * math.pi)
     ths = double_where(in_quadrant, theta, 0.0)
     # sin/cos rather than jnp.tan: XLA's fusion pass counts tan as cheap and duplicates it into
-    # every consumer kernel (232 tan evaluations per model point instead of 6; issue 10)
+    # every consumer kernel (hundreds of tan evaluations per model point instead of a few)
     tt_raw = jnp.sin(ths) / jnp.cos(ths)
     # a few ulps of slack so that theta = max_deflection(M1) itself (= atan(tan_max)) is attached
     attached = in_quadrant & (tt_raw <= tan_max * (1.0 + 4.0 * jnp.finfo(tt_raw.dtype).eps))

@@ -1,4 +1,4 @@
-"""One signed-turning-angle function for the panel aerodynamics (SPEC sections 3 and 6.1)."""
+"""One signed-turning-angle function for the panel aerodynamics (docs/contract.md §3, §6.1)."""
 
 import equinox as eqx
 import jax
@@ -63,7 +63,7 @@ def turn(M1, delta, gamma=1.4):
 
     References:
         Oblique shock: NACA Report 1135 eqs. 138-150; Prandtl-Meyer: eq. 171; the panel use:
-        paper section 2.2.1 and SPEC section 6.1. Linear limit: Ackeret,
+        paper section 2.2.1 and docs/contract.md §6.1. Linear limit: Ackeret,
         Cp = 2 delta/sqrt(M^2 - 1) (Anderson, *Modern Compressible Flow*, sec. 9.7).
     """
     check_gamma(gamma)
@@ -82,7 +82,7 @@ def _turn(M1, delta, gamma, static_gamma=None):
 
 def turn_with_pair(M1, delta, delta_pair, gamma=1.4):
     """`turn` of the faces ``delta`` (..., S) and of the pairs +-``delta_pair`` (..., P), with one
-    shock and one expansion per pair [ours, issue 10].
+    shock and one expansion per pair [ours].
 
     Of two faces turned by +d and -d (the elevator plate's two faces) one is a compression
     through |d| and the other an expansion through |d|, so a pair needs one oblique shock and

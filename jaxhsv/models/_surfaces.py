@@ -224,7 +224,7 @@ class Elevator(eqx.Module):
 
 
 class Aftbody(eqx.Module):
-    """The plume-loaded aftbody (Chavez-Schmidt pressure, SPEC 6.1).
+    """The plume-loaded aftbody (Chavez-Schmidt pressure, docs/contract.md §6.1).
 
     Pressure nodes are plume-graded per flight condition (``aero.plume_map``); friction nodes
     are fixed (``aero.sqrt_map`` along the surface).

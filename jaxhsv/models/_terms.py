@@ -8,7 +8,7 @@ This module lives under ``jaxhsv.models`` (not ``jaxhsv.fitting``) because the c
 evaluates the same terms: dependencies flow models -> fitting, never back. ``jaxhsv.fitting.terms``
 re-exports it.
 
-Variables (units, SPEC section 1): ``Ma`` [-], ``V`` [ft/s], ``h`` [ft], ``alpha`` [rad],
+Variables (units, docs/contract.md §1): ``Ma`` [-], ``V`` [ft/s], ``h`` [ft], ``alpha`` [rad],
 ``Q`` [rad/s], ``delta_e`` [rad], ``phi`` [-], ``eta1..3`` [ft*slug^0.5],
 ``eta_dot1..3`` [ft*slug^0.5/s].
 """
@@ -38,7 +38,7 @@ FORCES = ("C_L", "C_D", "C_T", "C_M", "C_N1", "C_N2", "C_N3")
 _N_TERMS = ("Ma", "alpha", "delta_e", "eta1", "eta2", "eta3", "1")
 
 # Paper eq. 30, term sets exactly as in Tables 2-6 (C_M's "C_M^{eta1}" read as C_M^{eta1}*eta1,
-# SPEC section 9 erratum).
+# docs/contract.md §9 erratum).
 PAPER_TERMS = {
     "C_L": ("Ma", "alpha", "delta_e", "eta1", "eta3", "eta_dot2", "1"),
     "C_D": (

@@ -3,7 +3,7 @@
 Anything that supplies lift, drag, thrust, pitching moment and generalised forces for a flight
 condition is a model: the equations of motion (`jaxhsv.dynamics`), trim, linearisation and
 simulation (`jaxhsv.analysis`) and the database generator (`jaxhsv.data`) take any
-``AbstractModel``. Conventions: SPEC section 1 (US customary per unit span, radians, body axes
+``AbstractModel``. Conventions: docs/contract.md §1 (US customary per unit span, radians, body axes
 x forward / z down, M nose-up positive, eta mass-normalised).
 """
 
@@ -38,7 +38,7 @@ class Forces(eqx.Module):
 
 
 class AbstractModel(eqx.Module):
-    """A longitudinal force model usable with the equations of motion of SPEC section 8.
+    """A longitudinal force model usable with the equations of motion of docs/contract.md §8.
 
     Subclasses provide the fields/properties below and ``forces``. ``n_modes`` is static: 3 for
     the flexible models (11 states), 0 for rigid models such as Parker's COM (5 states).

@@ -1,4 +1,4 @@
-"""Control-oriented curve-fit models (paper section 3.3, eqs. 29-30; SPEC section 9).
+"""Control-oriented curve-fit models (paper section 3.3, eqs. 29-30; docs/contract.md §9).
 
 A control-oriented model (COM) replaces the physics-based forces by linear-in-coefficients curve
 fits of the force coefficients (eq. 29)::
@@ -38,20 +38,20 @@ from . import _terms
 from .base import AbstractModel, Forces
 
 
-# Parker et al. (2007) reference quantities [parker], SPEC section 9. The paper gives none.
+# Parker et al. (2007) reference quantities [parker], docs/contract.md §9. The paper gives none.
 PARKER_S = 17.0  # ft^2 per ft of span, reference area [parker]
 PARKER_C_REF = 17.0  # ft, mean aerodynamic chord [parker]
 PARKER_Z_T = 8.36  # ft, thrust moment arm [parker]
 PARKER_MASS = 300.0  # slug/ft [parker]
 PARKER_IYY = 5.0e5  # slug*ft^2/ft [parker]
 PAPER_OMEGA = _paper.OMEGA  # rad/s, paper eq. 27
-LIT_ZETA = (0.02, 0.02, 0.02)  # structural damping ratio [lit], SPEC section 5
+LIT_ZETA = (0.02, 0.02, 0.02)  # structural damping ratio [lit], docs/contract.md §5
 
 # Table 1 of the paper: the ranges the curve fits were made over (internal units: rad).
 TABLE1_RANGES = dict(_paper.TABLE1)
 
-US76_H_MIN = -16404.0  # ft, lower end of the US76 table (SPEC section 2)
-US76_H_MAX = 282152.0  # ft, upper end of the US76 table (SPEC section 2)
+US76_H_MIN = -16404.0  # ft, lower end of the US76 table (docs/contract.md §2)
+US76_H_MAX = 282152.0  # ft, upper end of the US76 table (docs/contract.md §2)
 
 
 def _canonical_json(obj) -> str:
@@ -260,7 +260,7 @@ class CurveFitModel(AbstractModel):
         atmosphere: ``"us76"`` or a callable ``h -> (rho [slug/ft^3], a [ft/s])``.
 
     References:
-        Paper eq. 29; SPEC section 9.
+        Paper eq. 29; docs/contract.md §9.
     """
 
     n_modes = 3
@@ -439,7 +439,7 @@ PAPER_FITTING_ERRORS = {f: _paper.FITTING_ERRORS[f] for f in _terms.FORCES}
 def paper_coefficients() -> CoefficientSet:
     """The paper's Tables 2-6, exactly as printed (variables in Mach, rad, ft*slug^0.5).
 
-    Errata and inconsistencies (SPEC section 9), kept visible rather than "fixed":
+    Errata and inconsistencies (docs/contract.md §9), kept visible rather than "fixed":
 
     1. Eq. 30's C_M line prints ``C_M^{eta1}`` without its variable; it is read as
        ``C_M^{eta1} * eta1`` (Table 5 lists it among the linear terms).

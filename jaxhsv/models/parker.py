@@ -2,7 +2,7 @@
 
 The widely reproduced curve-fit model of J. T. Parker, A. Serrani, S. Yurkovich, M. A. Bolender
 and D. B. Doman, "Control-oriented modeling of an air-breathing hypersonic vehicle", JGCD 30(3),
-2007, in its rigid form (no elastic states): SPEC section 9, tag [parker] (coefficients
+2007, in its rigid form (no elastic states): docs/contract.md §9, tag [parker] (coefficients
 transcribed identically by several independent public implementations; the original table could
 not be checked here). It is fully known, so it validates the equations of motion, trim and
 linearisation independently of our physics-based model.
@@ -28,7 +28,7 @@ from ..atmosphere import us76
 from .base import AbstractModel, Forces
 
 
-# --- exponential atmosphere [parker] (SPEC section 2) -------------------------------------------
+# --- exponential atmosphere [parker] (docs/contract.md §2) -------------------------------------------
 RHO0 = 6.7429e-5  # slug/ft^3, density at H0 [parker]
 H0 = 85000.0  # ft, reference altitude [parker]
 HS = 21358.8  # ft, density scale height [parker]
@@ -51,7 +51,7 @@ _DEFAULTS = dict(
     CM_a2=6.2926,  # 1/rad^2 [parker]
     CM_a=2.1335,  # 1/rad [parker]
     # +0.18979: one public transcription prints -0.18979; the + sign is the one that trims near
-    # the published point (delta_e ~ 12.5 deg), SPEC section 9 [parker].
+    # the published point (delta_e ~ 12.5 deg), docs/contract.md §9 [parker].
     CM_0=0.18979,
     CM_de=-1.2897,  # 1/rad [parker]
     rho0=RHO0,
@@ -75,7 +75,7 @@ def exponential_density(h, rho0=RHO0, h0=H0, hs=HS):
         Density [slug/ft^3], same shape/dtype as ``h``.
 
     References:
-        SPEC section 2 [parker].
+        docs/contract.md §2 [parker].
     """
     # Same formula as jaxhsv.atmosphere.exponential (checked in tests/test_parker.py when that
     # exists); kept here so rho0, h0, hs stay differentiable model parameters.
@@ -94,7 +94,7 @@ class ParkerCOM(AbstractModel):
     frozen polynomial extrapolation.
 
     References:
-        Parker et al., JGCD 30(3), 2007; SPEC section 9 [parker].
+        Parker et al., JGCD 30(3), 2007; docs/contract.md §9 [parker].
     """
 
     n_modes = 0
@@ -162,7 +162,7 @@ class ParkerCOM(AbstractModel):
         return np.zeros((0,))
 
     def density(self, h):
-        """Exponential-atmosphere density [slug/ft^3] at altitude ``h`` [ft] (SPEC section 2)."""
+        """Exponential-atmosphere density [slug/ft^3] at altitude ``h`` [ft] (docs/contract.md §2)."""
         dt = _dtype(h)
         return exponential_density(h, *(jnp.asarray(p, dt) for p in (self.rho0, self.h0, self.hs)))
 
@@ -191,7 +191,7 @@ class ParkerCOM(AbstractModel):
             (NONFINITE_INPUT where an input is not finite, then the outputs are NaN).
 
         References:
-            SPEC section 9 [parker].
+            docs/contract.md §9 [parker].
         """
         dt = _dtype(V, h, alpha, delta_e, phi)
         p = {k: jnp.asarray(getattr(self, k), dt) for k in (

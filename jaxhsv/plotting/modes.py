@@ -17,7 +17,7 @@ def plot_mode_shapes(modes, path, *, title=None, n_points=201):
     Returns:
         ``pathlib.Path`` of the saved figure.
 
-    Shapes are the mass-normalised phi_i [(slug/ft)^-1/2], positive down (SPEC §1), with
+    Shapes are the mass-normalised phi_i [(slug/ft)^-1/2], positive down (docs/contract.md §1), with
     phi_i(0) > 0; xi is measured from the nose [ft]. The normalisation uses the mass per unit
     length and unit span (slug/ft²), so eta_i is in (slug·ft)^1/2 and phi_i eta_i in ft.
     Source: paper Figure 3, §3.1.

@@ -1,4 +1,4 @@
-"""jaxhsv.propulsion: the quasi-one-dimensional scramjet of SPEC section 7 (paper section 2.3).
+"""jaxhsv.propulsion: the quasi-one-dimensional scramjet of docs/contract.md §7 (paper section 2.3).
 
 See ``docs/propulsion.md`` for the chain, the capture geometry and the regime codes.
 """

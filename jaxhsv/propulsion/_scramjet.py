@@ -1,6 +1,6 @@
 """Quasi-one-dimensional scramjet: mass capture, inlet, diffuser, Rayleigh combustor, nozzle.
 
-SPEC section 7 and the paper's section 2.3 (eq. 25). The chain, station by station::
+docs/contract.md §7 and the paper's section 2.3 (eq. 25). The chain, station by station::
 
     inf --bow shock (delta_fb)--> 1 --cowl shock (tau_1L)--> 2 --diffuser A_d--> 3
         --Rayleigh heat addition dT0--> 4 --nozzle A_n--> e
@@ -29,16 +29,16 @@ from .._validate import check_range
 STATION_NAMES = ("inf", "1", "2", "3", "4", "e")
 
 #: Engine parameters of the Bolender-Doman reference vehicle, as plain Python floats (no JAX array
-#: is created at import). Tags as in SPEC: [lit] literature-quoted, not verified; [ours] ours.
+#: is created at import). Tags as in docs/contract.md: [lit] literature-quoted, not verified; [ours] ours.
 LITERATURE_ENGINE = {
-    "L_f": 47.0,  # ft, forebody length nose -> inlet (SPEC section 4) [lit]
-    "tau_1L": 6.2 * units.DEG,  # rad, lower forebody angle (SPEC section 4) [lit]
-    "h_i": 3.5,  # ft, inlet height (SPEC section 4) [lit]
-    "A_d": 1.0,  # diffuser exit/inlet area ratio (SPEC section 4) [lit]
-    "A_n": 6.35,  # internal nozzle exit/inlet area ratio (SPEC section 4) [lit]
+    "L_f": 47.0,  # ft, forebody length nose -> inlet (docs/contract.md §4) [lit]
+    "tau_1L": 6.2 * units.DEG,  # rad, lower forebody angle (docs/contract.md §4) [lit]
+    "h_i": 3.5,  # ft, inlet height (docs/contract.md §4) [lit]
+    "A_d": 1.0,  # diffuser exit/inlet area ratio (docs/contract.md §4) [lit]
+    "A_n": 6.35,  # internal nozzle exit/inlet area ratio (docs/contract.md §4) [lit]
     "eta_c": 0.9,  # combustion efficiency [ours]: a typical scramjet value, calibrated later
-    "f_st": 0.0291,  # stoichiometric fuel/air mass ratio of H2-air (SPEC section 7) [lit]
-    "H_f": 51500.0,  # BTU/lbm, heating value of H2 (SPEC section 7) [lit]
+    "f_st": 0.0291,  # stoichiometric fuel/air mass ratio of H2-air (docs/contract.md §7) [lit]
+    "H_f": 51500.0,  # BTU/lbm, heating value of H2 (docs/contract.md §7) [lit]
 }
 
 
@@ -127,7 +127,7 @@ def _heat_per_unit_mass(H_f):
 
 
 def _delta_T0(phi, eta_c, f_st, H_f, cp):
-    """SPEC section 7: dT0 = eta_c phi f_st H_f / (c_p (1 + phi f_st)) [degR]."""
+    """docs/contract.md §7: dT0 = eta_c phi f_st H_f / (c_p (1 + phi f_st)) [degR]."""
     return eta_c * phi * f_st * _heat_per_unit_mass(H_f) / (cp * (1.0 + phi * f_st))
 
 
@@ -373,7 +373,7 @@ def _validate(
 def scramjet_engine(
     M_inf, p_inf, T_inf, delta_fb, phi, *, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma=1.4
 ) -> EngineResult:
-    """Quasi-one-dimensional scramjet of SPEC section 7: capture, inlet, combustor, nozzle, thrust.
+    """Quasi-one-dimensional scramjet of docs/contract.md §7: capture, inlet, combustor, nozzle, thrust.
 
     Chain: bow shock by ``delta_fb`` (station 1) -> cowl shock turning the flow by ``tau_1L`` back
     parallel to the engine axis (2) -> isentropic diffuser A3/A2 = A_d (3) -> constant-area
@@ -385,18 +385,18 @@ def scramjet_engine(
     with the captured height from the shock-on-lip translating cowl (``docs/propulsion.md``):
     the lip lies ``h_i`` below the forebody end, normal to the engine axis, on the bow shock, so
     ``h_capture = (L_f tan tau_1L + h_i) sin(beta) / sin(beta - delta_fb + tau_1L)`` [ours, from
-    the geometry of the paper's section 2 / SPEC section 7]. Internal areas are the effective
+    the geometry of the paper's section 2 / docs/contract.md §7]. Internal areas are the effective
     ones that conserve mass exactly: A_2 = mdot/(rho_2 V_2), A_3 = A_d A_2, A_e = A_n A_3 [ours].
 
     Args:
         M_inf: freestream Mach number [-], > 1.
         p_inf: freestream static pressure [psf], > 0.
         T_inf: freestream static temperature [degR], > 0.
-        delta_fb: forebody turning angle tau_1L + alpha + dtau_1 [rad] (SPEC section 1, 6.1);
+        delta_fb: forebody turning angle tau_1L + alpha + dtau_1 [rad] (docs/contract.md §1, §6.1);
             > 0 a bow shock, <= 0 a Prandtl-Meyer expansion bounded by the Mach wave; must stay
             below the detachment angle.
         phi: fuel equivalence ratio [-], >= 0 (0 = no heat addition).
-        L_f: forebody length nose -> inlet along the engine axis [ft], > 0 (SPEC section 4).
+        L_f: forebody length nose -> inlet along the engine axis [ft], > 0 (docs/contract.md §4).
         tau_1L: angle of the forebody ramp to the engine axis [rad], in [0, pi/2); the cowl
             shock turns the flow by this angle (paper section 2.3: inflow parallel to the body
             axis). Pass the rigid tau_1L for an engine frame that rotates with the bent forebody,
@@ -405,9 +405,9 @@ def scramjet_engine(
         A_d: diffuser exit/inlet area ratio [-], > 0.
         A_n: internal nozzle exit/inlet area ratio [-], > 0.
         eta_c: combustion efficiency [-], in [0, 1].
-        f_st: stoichiometric fuel/air mass ratio [-], > 0 (0.0291 for H2-air, SPEC section 7).
-        H_f: fuel heating value [BTU/lbm], > 0 (51,500 for H2, SPEC section 7).
-        gamma: ratio of specific heats [-], > 1 (calorically perfect gas, SPEC section 1).
+        f_st: stoichiometric fuel/air mass ratio [-], > 0 (0.0291 for H2-air, docs/contract.md §7).
+        H_f: fuel heating value [BTU/lbm], > 0 (51,500 for H2, docs/contract.md §7).
+        gamma: ratio of specific heats [-], > 1 (calorically perfect gas, docs/contract.md §1).
 
     Returns:
         :class:`EngineResult`. Invalid points (flags in ``jaxhsv._results.INVALID``: thermal
@@ -419,7 +419,7 @@ def scramjet_engine(
             value and the valid range). Traced arguments are not checked; they get flags instead.
 
     References:
-        Paper section 2.3 and eq. 25; SPEC section 7; Rayleigh and isentropic relations
+        Paper section 2.3 and eq. 25; docs/contract.md §7; Rayleigh and isentropic relations
         (NACA Report 1135); Bolender & Doman (2007) for the shock-on-lip translating cowl.
     """
     _validate(
@@ -479,8 +479,8 @@ def max_phi_before_choking(
     """Largest equivalence ratio before the combustor thermally chokes (closed form).
 
     With station-3 Mach M3 (after bow shock, cowl shock and diffuser), the Rayleigh line has
-    T0* = T0_3 / (T0/T0*)(M3); choking starts when T0_3 + dT0(phi) = T0*, and dT0(phi) of SPEC
-    section 7 inverts in closed form::
+    T0* = T0_3 / (T0/T0*)(M3); choking starts when T0_3 + dT0(phi) = T0*, and dT0(phi) of
+    docs/contract.md §7 inverts in closed form::
 
         phi_max = c_p dT / (f_st (eta_c H_f - c_p dT)),   dT = T0* - T0_3
 
@@ -507,7 +507,7 @@ def max_phi_before_choking(
 
     References:
         Rayleigh-line relations (NACA Report 1135; Anderson, Modern Compressible Flow, ch. 3);
-        SPEC section 7 for dT0(phi).
+        docs/contract.md §7 for dT0(phi).
     """
     del L_f, h_i, A_n
     _validate(M_inf, p_inf, T_inf, delta_fb, 1.0, tau_1L, 1.0, A_d, 1.0, eta_c, f_st, H_f, gamma)

@@ -1,4 +1,4 @@
-"""jaxhsv.structure: assumed-modes free-free beam (paper §2.1, §3.1; SPEC §5).
+"""jaxhsv.structure: assumed-modes free-free beam (paper §2.1, §3.1; docs/contract.md §5).
 
 Public API (docs/architecture.md): :class:`Beam`, :func:`modes` -> :class:`Modes`,
 :func:`literature_beam`, :func:`calibrated_beam`; :func:`eta_to_paper` (eta in the paper's

@@ -1,4 +1,4 @@
-"""The free-free Euler-Bernoulli beam that models the fuselage (paper §2.1, SPEC §5)."""
+"""The free-free Euler-Bernoulli beam that models the fuselage (paper §2.1, docs/contract.md §5)."""
 
 import json
 import os
@@ -15,7 +15,7 @@ from ._basis import free_free_roots, gauss_legendre_01, legendre_jax
 #: Total vehicle mass per unit span [slug/ft] [parker] (Parker et al. 2007, m = 300 slug/ft).
 #: The literature beam carries all of it; the Vehicle uses the same number for the rigid body.
 M_TOTAL_PARKER = 300.0
-#: Body length [ft] [lit] (SPEC §4).
+#: Body length [ft] [lit] (docs/contract.md §4).
 L_LIT = 100.0
 #: Paper's first three elastic frequencies [rad/s] [paper] (eq. 27).
 OMEGA_PAPER = _paper.OMEGA
@@ -57,7 +57,8 @@ class Beam(eqx.Module):
         n_basis: number of elastic uniform-beam basis functions (static, 3..40; default 16).
         n_quad: Gauss-Legendre nodes (static; default max(48, 3 n_basis + 24)).
 
-    Source: paper §2.1 (assumed modes, free-free beam), SPEC §5; parameterisation ours.
+    Source: paper §2.1 (assumed modes, free-free beam), docs/contract.md §5; parameterisation
+    ours.
     """
 
     length: jnp.ndarray

@@ -1,7 +1,7 @@
 """Natural modes of the free-free beam by the assumed-modes (Rayleigh-Ritz) method.
 
 Paper §2.1 (eqs. 1-3: Lagrange's equations with assumed modes, frequencies from M^-1 K) and
-SPEC §5. Method (ours where the paper is silent):
+docs/contract.md §5. Method (ours where the paper is silent):
 
 1. Basis: two rigid modes + ``n_basis`` analytic uniform free-free modes (``_basis``).
 2. Mass and stiffness matrices by Gauss-Legendre quadrature of m psi_i psi_j and
@@ -14,7 +14,7 @@ SPEC §5. Method (ours where the paper is silent):
 4. Cholesky reduction, in flexibility form: K_EE = G G^T, B = G^-1 M~ G^-T, ``jnp.linalg.eigh``
    gives mu = 1/lambda; the largest mu are the lowest modes, which this form resolves to
    relative accuracy ~eps (float32 too). v = G^-T y / sqrt(mu) is mass-normalised. Keep the
-   lowest ``n_modes``; sign so phi_i(0) > 0 (SPEC §1).
+   lowest ``n_modes``; sign so phi_i(0) > 0 (docs/contract.md §1).
 """
 
 import equinox as eqx
@@ -34,7 +34,7 @@ class Modes(eqx.Module):
 
     Mode i is phi_i(xi) = sum_j coeffs[j, i] psi_j(xi / L) with psi the rigid + uniform-beam
     basis; phi_i is mass-normalised (int m phi_i phi_j dxi + sum_k m_k phi_i(xi_k) phi_j(xi_k)
-    = delta_ij, so phi has units (slug/ft)^-1/2 and eta ft slug^1/2, SPEC §1), with phi_i(0) > 0.
+    = delta_ij, so phi has units (slug/ft)^-1/2 and eta ft slug^1/2, docs/contract.md §1), with phi_i(0) > 0.
 
     Attributes:
         omega: (n_modes,) natural frequencies [rad/s], ascending.
@@ -65,13 +65,13 @@ class Modes(eqx.Module):
                 with a 1e-6 L slack for rounding).
 
         Returns:
-            Array of shape ``xi.shape + (n_modes,)``. Source: paper eq. 4, SPEC §5.
+            Array of shape ``xi.shape + (n_modes,)``. Source: paper eq. 4, docs/contract.md §5.
         """
         return self._eval(xi, 0)
 
     def dphi(self, xi):
         """Mode slopes dphi_i/dxi [(slug/ft)^-1/2 / ft] at ``xi`` [ft]; shape ``xi.shape +
-        (n_modes,)``; valid 0 <= xi <= L. A positive slope adds to the local incidence (SPEC §1)."""
+        (n_modes,)``; valid 0 <= xi <= L. A positive slope adds to the local incidence (docs/contract.md §1)."""
         return self._eval(xi, 1)
 
     def ddphi(self, xi):
@@ -89,7 +89,7 @@ class Modes(eqx.Module):
         return self.dphi(self.length)
 
     def delta_tau(self, eta):
-        """Flexible rotations of the forebody and aftbody (paper eqs. 6-7, 28; SPEC §1).
+        """Flexible rotations of the forebody and aftbody (paper eqs. 6-7, 28; docs/contract.md §1).
 
         Args:
             eta: modal coordinates [ft slug^1/2], shape (..., n_modes).
@@ -190,13 +190,13 @@ def modes(beam: Beam, n_modes: int = 3) -> Modes:
     Raises:
         ValueError: n_modes not an int in [1, n_basis], or ``beam`` not a Beam.
 
-    Source: paper §2.1 eqs. 1-3 and §3.1 eqs. 27-28; SPEC §5 and §1 (normalisation, sign).
+    Source: paper §2.1 eqs. 1-3 and §3.1 eqs. 27-28; docs/contract.md §5 and §1 (normalisation, sign).
     jit-compiled; differentiable with respect to every array field of the beam (the elastic
     eigenvalues must be distinct, which they are for a 1-D beam).
 
     Known issue (jaxlib 0.10.x, CPU): a large ``jax.vmap`` of ``modes`` (hundreds of beams or more, worst
     with a gradient) can hang inside ``block_until_ready``: concurrent batched LAPACK calls block
-    every intra-op worker (issue 13, ``scripts/repro_lapack_deadlock.py``). Set ``PJRT_NPROC``
+    every intra-op worker (``scripts/repro_lapack_deadlock.py`` reproduces it; docs/performance.md). Set ``PJRT_NPROC``
     above the program's LAPACK calls (32 for vmap + jacrev) or to 1 before JAX starts.
     """
     if not isinstance(beam, Beam):

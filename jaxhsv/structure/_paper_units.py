@@ -1,6 +1,6 @@
-"""Modal coordinates in the paper's normalisation (issue 11; SPEC §1, §5; docs/structure.md).
+"""Modal coordinates in the paper's normalisation (docs/contract.md §1, §5; docs/structure.md).
 
-Our modes are mass-normalised with phi_i(0) > 0 (SPEC §1). The paper does not state its
+Our modes are mass-normalised with phi_i(0) > 0 (docs/contract.md §1). The paper does not state its
 normalisation or sign convention, so its Table 7 eta cannot be compared with ours directly.
 A physical deflection w = sum phi_i eta_i is the same in any normalisation: if the paper's mode i
 is phi_p,i = s_i c_i phi_i (s_i = +-1, c_i > 0), its generalised mass is
@@ -35,7 +35,8 @@ from ._modes import Modes
 #: Common generalised mass of the paper's modes [slug/ft per unit span] under the hypothesis
 #: above [ours, derived from the printed Tables 6-7 with S = 17 ft^2/ft [parker]; a hypothesis].
 PAPER_GENERALIZED_MASS = 18.62
-#: Signs of the paper's modes relative to ours (SPEC §1: phi_i(0) > 0) [ours, hypothesis].
+#: Signs of the paper's modes relative to ours (docs/contract.md §1: phi_i(0) > 0) [ours,
+#: hypothesis].
 PAPER_MODE_SIGNS = (-1.0, -1.0, -1.0)
 
 NORMALIZATIONS = ("mass", "paper-com", "nose", "length")
@@ -48,7 +49,7 @@ def eta_to_paper(eta, *, generalized_mass=PAPER_GENERALIZED_MASS, signs=PAPER_MO
     modes phi_p,i = s_i sqrt(mu_i) phi_i whose generalised masses are mu_i.
 
     Args:
-        eta: modal coordinates [ft slug^1/2 in SPEC §1's units], shape (..., n).
+        eta: modal coordinates [ft slug^1/2, docs/contract.md §1], shape (..., n).
         generalized_mass: mu_i of the target modes [slug/ft], scalar or shape (n,), > 0.
             Default: the paper hypothesis ``PAPER_GENERALIZED_MASS`` (module docstring);
             ``generalized_mass(modes, name)`` gives the other named normalisations.

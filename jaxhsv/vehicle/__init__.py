@@ -1,5 +1,5 @@
 """jaxhsv.vehicle: the vehicle parameter pytree, its parameter table, vehicle files and the
-derived geometry (SPEC sections 4, 7; docs/vehicle.md)."""
+derived geometry (docs/contract.md §4, §7; docs/vehicle.md)."""
 
 from ._files import (
     BASES as BASES,

@@ -1,6 +1,6 @@
-"""The vehicle: one immutable, differentiable parameter pytree (SPEC sections 4, 5, 7, 11).
+"""The vehicle: one immutable, differentiable parameter pytree (docs/contract.md §4, §5, §7, 11).
 
-Frames (SPEC section 1): the geometry frame has its origin at the nose tip, xi measured aft along
+Frames (docs/contract.md §1): the geometry frame has its origin at the nose tip, xi measured aft along
 the body reference line and zeta positive down. Body axes (forces) have x forward, z down, about
 the centre of gravity. All lengths are ft, angles rad, per unit span.
 
@@ -32,7 +32,7 @@ from ._params import PARAMETERS, coerce_value, range_error, resolve_name
 TAU_2_QUOTED_DEG = 14.342  # deg, aftbody angle relative to the upper surface [lit]; the outline
 #                            closure of the other [lit] values gives 14.41 deg, which we use.
 A_N_QUOTED = 6.35  # internal nozzle exit/inlet area ratio [lit]; A_n*h_i = 22 ft does not fit the
-#                    outline (SPEC section 7), so the default nozzle is our geometric reading.
+#                    outline (docs/contract.md §7), so the default nozzle is our geometric reading.
 
 _CALIBRATED_JSON = os.path.join(os.path.dirname(__file__), "calibrated_vehicle.json")
 
@@ -46,7 +46,7 @@ class Options:
         unsteady: include linear piston-theory terms from the structural motion (paper 2.2.2).
         friction: ``"turbulent"`` (Schultz-Grunow, default) or ``"laminar"`` (Blasius) local C_f.
         rigid_rate_piston: add the rigid pitch-rate normal velocity Q x r to the piston terms
-            (off by default: the paper's model has no such term, SPEC section 6.2).
+            (off by default: the paper's model has no such term, docs/contract.md §6.2).
         n_nodes: Gauss-Legendre nodes per surface (static) [ours].
     """
 
@@ -383,7 +383,7 @@ def geometry(vehicle: Vehicle) -> DerivedGeometry:
     inlet top; the nacelle underside runs straight from the cowl lip to the nozzle exit bottom,
     A_d*A_n*h_i below the duct top (level at the defaults); the aftbody runs from the nozzle exit
     top to the tail, its angle tau_2 to the upper surface follows from closure (14.41 deg at the
-    SPEC section 4 defaults; the quoted 14.342 deg is kept as TAU_2_QUOTED_DEG).
+    docs/contract.md §4 defaults; the quoted 14.342 deg is kept as TAU_2_QUOTED_DEG).
 
     Args:
         vehicle: the `Vehicle`.
@@ -458,7 +458,7 @@ def make_vehicle(beam, options: Options | None = None, **overrides) -> Vehicle:
 
 
 def literature_vehicle(options: Options | None = None) -> Vehicle:
-    """The literature vehicle: SPEC section 4 defaults, `literature_beam()`, our documented
+    """The literature vehicle: docs/contract.md §4 defaults, `literature_beam()`, our documented
     choices for what the literature does not give (CG, elevator, eta_c, T_wall, A_n, thrust line).
 
     Args:
@@ -571,7 +571,7 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
             as `load_vehicle` reads it. An explicit path must exist.
 
     Returns:
-        `Vehicle`. Calibration is not validation: see SPEC section 11.
+        `Vehicle`. Calibration is not validation: see docs/contract.md §11.
 
     Raises:
         FileNotFoundError: ``path`` is given and no such file exists (without ``path``, a missing
