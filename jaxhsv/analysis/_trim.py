@@ -37,7 +37,13 @@ import numpy as np
 from .. import _aot
 from .._ad import jacfwd_columns
 from .._jit import point_filter_jit, point_jit, top_filter_jit
-from .._results import INVALID, describe as describe_regime
+from .._results import (
+    INVALID,
+    Regime,
+    describe as describe_regime,
+    explain as explain_regime,
+    range_explanations,
+)
 from .._validate import check_range, check_shape, is_concrete
 from ..dynamics._eom import eom_and_forces, eom_jacobian
 from ..models.base import AbstractModel
@@ -158,8 +164,18 @@ class TrimResult(eqx.Module):
             [jnp.stack([self.alpha, self.delta_e, self.phi], -1), self.eta], axis=-1
         )
 
-    def message(self) -> str:
-        """A user-facing explanation of an unbatched result (concrete values only)."""
+    def message(self, *, cli=False, model=None) -> str:
+        """A user-facing explanation of an unbatched result (concrete values only).
+
+        A failure names its cause: the model's regime where no evaluation was finite (e.g.
+        the combustor thermally chokes at the starting point), an unknown pinned at its bound,
+        or the regime of the step the solver had to reject (the edge of the valid region it
+        stopped at), and says what the largest residual measures. The advice names the
+        Python arguments (``guess``, ``max_steps``, ``solver``, ``bounds``), or with
+        ``cli=True`` the options of ``jaxhsv trim`` (``--guess``, ``--max-steps``,
+        ``--solver``). ``model`` (optional) supplies a curve-fit model's fit ranges for the
+        regime's range flag (``jaxhsv.describe`` words; ``warnings`` for a converged trim).
+        """
         code = TrimCode(int(self.result))
         where = (f"Mach {float(self.mach):.4g} (V = {float(self.V):.6g} ft/s), "
                  f"h = {float(self.h):.6g} ft")
@@ -168,21 +184,107 @@ class TrimResult(eqx.Module):
                     f"alpha = {float(self.alpha) * RAD:.6g} deg, "
                     f"delta_e = {float(self.delta_e) * RAD:.6g} deg, phi = {float(self.phi):.6g}, "
                     f"max scaled residual {float(self.residual_norm):.3g}.")
+        at = (f"alpha = {float(self.alpha) * RAD:.5g} deg, "
+              f"delta_e = {float(self.delta_e) * RAD:.5g} deg, phi = {float(self.phi):.5g}")
+        regime = int(self.regime)
+        words = lambda c: "; ".join(explain_regime(c, self._range_values(), _fit_ranges(model)))
+        msg = f"Trim did not converge at {where}: {_TRIM_MESSAGES[code]}."
+        guess = ("--guess ALPHA_DEG,DELTA_E_DEG,PHI" if cli else "a `guess`")
+        if code == TrimCode.SOLVER_FAILED:
+            # No evaluation was finite: every trial stayed at the starting point.
+            why = words(regime) if regime & int(INVALID) else "the model returned NaN"
+            msg += (f" No evaluation of the model was finite in {int(self.iterations)} steps: "
+                    f"at the starting point ({at}) {why}.")
+            hint = _START_HINTS.get(next((f for f in _START_HINTS if regime & int(f)), None), "")
+            return msg + (f" Start where the model is valid: {guess}{hint}"
+                          + (" (`jaxhsv forces` shows the regime of a point)." if cli else "."))
         name = self.residual_names[int(self.worst)]
         val = float(np.asarray(self.residual)[int(self.worst)])
-        msg = (f"Trim did not converge at {where}: {_TRIM_MESSAGES[code]}. The residual in "
-               f"{name} stayed at {val:.3g} (tolerance {float(self.tol):.3g}) after "
-               f"{int(self.iterations)} steps; alpha = {float(self.alpha) * RAD:.5g} deg, "
-               f"delta_e = {float(self.delta_e) * RAD:.5g} deg, phi = {float(self.phi):.5g}; "
-               f"Jacobian condition number {float(self.cond):.3g}.")
+        meaning = _RESIDUAL_MEANING.get(name, "the static balance of an elastic mode")
+        detail = (f"The residual in {name} ({meaning}) stayed at {val:.3g} (tolerance "
+                  f"{float(self.tol):.3g}) after {int(self.iterations)} steps at {at}; "
+                  f"Jacobian condition number {float(self.cond):.3g}.")
         if code == TrimCode.INVALID_REGIME:
-            msg += " Model regime: " + "; ".join(describe_regime(int(self.regime))) + "."
-        if code == TrimCode.AT_BOUND:
-            msg += (" The flight condition is probably not trimmable within the bounds; try "
-                    "another Mach/altitude or widen `bounds`.")
-        else:
-            msg += " Try a `guess` closer to the solution, more `max_steps`, or another `solver`."
-        return msg
+            return f"{msg} {detail} Model regime at that point: {words(regime)}."
+        causes = self._pinned()
+        trial = int(getattr(self, "_trial_regime", 0)) & int(INVALID) & ~regime
+        if trial:
+            causes.append("a step towards a smaller residual leaves the model's valid region: "
+                          + "; ".join(describe_regime(trial))
+                          + (" (the engine can give no more thrust here)"
+                             if trial & int(Regime.THERMAL_CHOKING) else ""))
+        if causes:
+            other = "another --mach/--altitude-ft" if cli else "another Mach/altitude"
+            return (f"{msg} The vehicle cannot trim at this condition: "
+                    + "; ".join(causes) + f". {detail} Try {other}"
+                    + ("." if cli else " or wider `bounds`."))
+        more = (f"a --max-steps above {int(self.iterations)}" if cli else "more `max_steps`")
+        other = {"lm": "newton", "newton": "lm"}.get(getattr(self, "_solver", None))
+        slv = (f"--solver {other}" if other else "another --solver") if cli else "another `solver`"
+        return f"{msg} {detail} Try {guess} closer to the solution, {more}, or {slv}."
+
+    def _range_values(self) -> dict:
+        """The trim point as the variables that range flags refer to (internal units)."""
+        vals = {"V": float(self.V), "h": float(self.h), "Ma": float(self.mach),
+                "alpha": float(self.alpha), "delta_e": float(self.delta_e),
+                "phi": float(self.phi), "Q": 0.0}
+        for i, e in enumerate(np.asarray(self.eta).ravel(), 1):
+            vals[f"eta{i}"] = float(e)
+            vals[f"eta_dot{i}"] = 0.0
+        return vals
+
+    def _pinned(self) -> list[str]:
+        """'phi = 1.4999 is at its upper bound 1.5'-style words for unknowns at a bound."""
+        bounds = getattr(self, "_bounds", None)
+        lo, hi = bounds if bounds is not None else TrimBounds().arrays()
+        out = []
+        for i, (nm, k, unit) in enumerate((("alpha", RAD, " deg"), ("delta_e", RAD, " deg"),
+                                           ("phi", 1.0, ""))):
+            v = float(getattr(self, nm))
+            s = 2.0 * (v - lo[i]) / (hi[i] - lo[i]) - 1.0
+            if abs(s) > 1.0 - 1e-2:
+                side, b = ("upper", hi[i]) if s > 0 else ("lower", lo[i])
+                out.append(f"{nm} = {v * k:.5g}{unit} is at its {side} bound {b * k:.5g}{unit}")
+        return out
+
+    def outside_ranges(self, model=None) -> list[dict]:
+        """The variables of an unbatched trim outside the ranges its regime flags name (the
+        paper's Table 1; a curve-fit ``model``'s fit ranges): ``[{"variable", "value",
+        "range", "unit", "source"}]``, angles in degrees (``jaxhsv._results.outside_ranges``).
+        """
+        return range_explanations(int(self.regime), self._range_values(), _fit_ranges(model))
+
+    def warnings(self, model=None) -> list[str]:
+        """Warnings of a converged, unbatched trim: one line per warning flag of its regime
+        (e.g. outside the paper's Table 1 ranges), naming each variable outside, its value and
+        the range. Empty for a failed trim (``message`` explains those) or a clean one."""
+        if int(self.result) != TrimCode.SUCCESS:
+            return []
+        code = int(self.regime) & ~int(INVALID)
+        if not code:
+            return []
+        return [f"the trim point: {w}" for w in
+                explain_regime(code, self._range_values(), _fit_ranges(model))]
+
+
+def _fit_ranges(model):
+    coeffs = getattr(model, "coeffs", None)
+    return getattr(coeffs, "range_dict", None) if coeffs is not None else None
+
+
+# What each scaled residual measures (module docstring), for the diagnostics.
+_RESIDUAL_MEANING = {
+    "V_dot": "axial acceleration in g: thrust against drag",
+    "alpha_dot": "normal acceleration in g: lift and thrust against weight",
+    "Q_dot": "pitch acceleration in g at the radius of gyration: the pitching moment",
+}
+
+# What to change in a starting point where the model is invalid.
+_START_HINTS = {
+    Regime.THERMAL_CHOKING: " with a smaller phi (the combustor chokes at this one)",
+    Regime.DETACHED_SHOCK: " with a smaller alpha or delta_e (a shock detaches at this one)",
+    Regime.NEGATIVE_FUEL: " with phi > 0",
+}
 
 
 class TrimError(RuntimeError):
@@ -318,6 +420,7 @@ class _LoopState(eqx.Module):
     k: jax.Array  # kernel evaluations so far
     done: jax.Array
     step_hit: jax.Array  # False if it stopped on max_steps
+    trial_regime: jax.Array  # regime of the last trial rejected since the last accepted one
 
 
 def _spd_solve(M, b):
@@ -369,7 +472,8 @@ def _loop_init(model, z0):
                   A=jnp.zeros((nx, nx), dt), B=jnp.zeros((nx, 2), dt))
     return _LoopState(z=z0, ev=blank, cost=jnp.asarray(jnp.inf, dt), z_try=z0,
                       lam=jnp.asarray(_LAM0, dt), k=jnp.zeros((), jnp.int32),
-                      done=jnp.zeros((), bool), step_hit=jnp.zeros((), bool))
+                      done=jnp.zeros((), bool), step_hit=jnp.zeros((), bool),
+                      trial_regime=jnp.zeros((), jnp.int32))
 
 
 def _loop_update(s: _LoopState, ev: _Eval, lo, hi, max_steps, newton) -> _LoopState:
@@ -385,6 +489,11 @@ def _loop_update(s: _LoopState, ev: _Eval, lo, hi, max_steps, newton) -> _LoopSt
     pick = lambda a, b: jax.tree_util.tree_map(lambda u, v: jnp.where(accept, u, v), a, b)
     z = jnp.where(accept, s.z_try, s.z)
     ev_k = pick(ev, s.ev)
+    # Until a trial is accepted the returned point is the start (a step from the blank
+    # evaluation is zero), and the trial's regime is the regime there: keep it, so that a start
+    # where the model is invalid reports why (thermal choking, a detached shock, ...).
+    ev_k = eqx.tree_at(lambda e: e.regime, ev_k, jnp.where(
+        accept | jnp.isfinite(s.cost), ev_k.regime, ev.regime.astype(ev_k.regime.dtype)))
     cost = jnp.where(accept, cost_t, s.cost)
     moved = jnp.max(jnp.abs(s.z_try - s.z))
     tol_z = stol * (1.0 + jnp.max(jnp.abs(z)))
@@ -397,7 +506,9 @@ def _loop_update(s: _LoopState, ev: _Eval, lo, hi, max_steps, newton) -> _LoopSt
     stalled = (lam > _LAM_MAX) | (newton & ~ok)
     hit = k >= max_steps
     return _LoopState(z=z, ev=ev_k, cost=cost, z_try=z + dz, lam=lam, k=k,
-                      done=converged | stalled | hit, step_hit=hit & ~converged & ~stalled)
+                      done=converged | stalled | hit, step_hit=hit & ~converged & ~stalled,
+                      trial_regime=jnp.where(accept, jnp.int32(0),
+                                             ev.regime.astype(jnp.int32)))
 
 
 def _solve_traced(model, V, h, z0, lo, hi, max_steps, newton):
@@ -590,7 +701,11 @@ def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):
         x, u = _trim_state_jit(model.n_modes, V, h, p)
         kernel = eom_jacobian_jit(model, x, u)
         s = _update_jit(model, V, s, kernel, p, lo, hi, max_steps, newton)
-    return _finish_jit(model, V, h, s.z, s.ev, s.k, s.step_hit, lo, hi, tol)
+    res = _finish_jit(model, V, h, s.z, s.ev, s.k, s.step_hit, lo, hi, tol)
+    # For the diagnostics of an unbatched result (TrimResult.message): the flags of the last
+    # rejected trial, e.g. the thermal choking one step beyond where a failed trim stopped.
+    object.__setattr__(res, "_trial_regime", int(s.trial_regime))
+    return res
 
 
 def _make_solver(solver):
@@ -700,6 +815,9 @@ def trim(
     if core is _trim_core:  # traced: let `linearize` of the same model reuse (A, B)
         object.__setattr__(res, "_trimmed_model_leaves", tuple(
             jax.tree_util.tree_leaves(eqx.filter(model, eqx.is_array))))
+    else:  # for the diagnostics (TrimResult.message names an unknown pinned at its bound)
+        object.__setattr__(res, "_bounds", (lo, hi))
+        object.__setattr__(res, "_solver", _make_solver(solver))
     if throw and is_concrete(res.result) and np.any(np.asarray(res.result) != 0):
         raise TrimError(res.message())
     return res
