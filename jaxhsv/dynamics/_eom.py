@@ -166,7 +166,8 @@ def eom_jacobian(model: AbstractModel, x, u):
 
 
 #: ``eom_jacobian`` compiled once per (model structure, dtype) and shared by every caller in the
-#: process: the eager trim's iterations and ``linearize`` (issue 10, "one compiled kernel").
+#: process: the eager trim's iterations and ``linearize``, so a trim then a linearisation compile the
+#: model once.
 #: With the on-disk program store on (``jaxhsv._aot``; the CLI turns it on) a later process
 #: loads the serialised program instead of tracing the model again.
 eom_jacobian_jit = _aot.exported(eom_jacobian, "eom_jacobian", point=True)

@@ -283,9 +283,9 @@ def _step_scan(term, solver, model, x0, t_final, n_steps, n_save):
 
     Why not ``diffeqsolve``: its checkpointed loop makes reverse mode run each step forward
     again before differentiating it. Under the scan, reverse mode keeps each step's stage
-    carries (diffrax's stage loop stores them) and runs no step twice: on
-    the gradient of a 200-step FPM rollout, 150 -> 105 ms, 4.3x the forward instead of 5.9x,
-    compile 8.3 -> 6.4 s (back to back, issue 10, docs/performance.md). Forward mode
+    carries (diffrax's stage loop stores them) and runs no step twice, so a rollout's gradient
+    runs and compiles faster (``benchmarks/bench_compile.py`` times both; docs/performance.md).
+    Forward mode
     (``jax.jacfwd``) still needs ``adjoint=diffrax.ForwardMode()``, which selects diffeqsolve:
     the default Tsit5's stage loop is a custom-VJP loop, which JAX cannot differentiate in
     forward mode (``Tsit5(scan_kind="bounded")`` can be, at ~8 % on the gradient).
@@ -320,22 +320,21 @@ def _eom_kernel(model, x, u):
     """``eom_and_forces`` as one jitted call, (xdot, regime flags): every vector-field call of a
     rollout (each stage, ``solver.init``, the regime check of ``_assess``, and the forward and
     backward loops of ``jax.grad``) reuses one trace of the model, and JAX caches the
-    linearisation of that one jaxpr (the gradient's trace time roughly halves, issue 10)."""
+    linearisation of that one jaxpr (so the gradient traces the model fewer times)."""
     xdot, forces = eom_and_forces(model, x, u)
     return xdot, jnp.asarray(forces.regime, jnp.int32)
 
 
 # The rollout's vector field. Reverse mode recomputes each stage's model evaluation from its
 # inputs instead of storing its linearisation (~790 residual arrays a stage), and JAX traces
-# the model's linearisation fewer times (the gradient's trace 5.5 -> 3.7 s). `prevent_cse=False`
+# the model's linearisation fewer times. `prevent_cse=False`
 # (JAX's advice for a checkpoint inside a loop, which this always is: diffrax's stage loop)
 # lets XLA merge the recomputation with the forward evaluation in the backward pass: diffrax's
 # stage loop is an equinox checkpointed loop that runs each stage again under `jax.vjp` there,
 # and with the default `prevent_cse=True` the checkpoint's optimisation barrier made that
 # `vjp` evaluate the model twice and kept XLA from fusing the model with the stage arithmetic.
-# Gradient of a 200-step FPM rollout 101 -> 50 ms (6.9x -> 4.6x the forward), the forward
-# 14.6 -> 10.8 ms (same-process pairs, benchmarks/bench_compile.py programs, issue 10,
-# docs/performance.md).
+# Both the gradient and the forward rollout run faster for it (benchmarks/bench_compile.py
+# programs; docs/performance.md).
 _eom_xdot = eqx.filter_checkpoint(lambda model, x, u: _eom_kernel(model, x, u)[0],
                                   prevent_cse=False)
 

@@ -1,6 +1,6 @@
 """Surfaces of the physics-based model, with everything that depends only on the vehicle
-precomputed once per model instance (issue 10; STYLE "Whatever depends only on the vehicle is
-computed once per model instance").
+precomputed once per model instance (docs/model.md §8), so no flight-condition program repeats
+the vehicle-only work.
 
 Every surface load here is a *load density* q_j at quadrature nodes j acting along a fixed
 direction d (per unit q): the force at a node is q_j d W_j. For a pressure, q = p - p_inf (or
@@ -102,8 +102,8 @@ class ChebTable(eqx.Module):
 
     Horner's rule is a chain in which every intermediate has one user, so XLA fuses it into
     one kernel per consumer. The Chebyshev three-term recurrence (each T_m used three times) was
-    split by XLA:CPU into ~30 kernels that each recomputed part of the recurrence: 24 % of the
-    vmapped model's kernel time, 28.6 kFLOP of its 61 kFLOP per point (issue 10). The power
+    split by XLA:CPU into dozens of kernels that each recomputed part of the recurrence, a large
+    share of the vmapped model's kernel time. The power
     basis on [-1, 1] costs accuracy only through sum_m |c_m| (1 + sqrt 2)^m: for the literature
     and calibrated beams that is 2-17 times max|c| per column, i.e. ~1e-15 of max|phi|
     (tests/test_fpm.py checks the table against the beam's own modes).
@@ -148,8 +148,8 @@ def horner(u, coeffs):
 def _stored_poly(coeffs, u):
     """`horner` stored as one kernel (`materialise`), with the derivative in u as a second
     polynomial: the JVP of Horner's chain is a chain of pairs that needs every intermediate of
-    the primal one, which XLA recomputed in each consumer (44k of the 96k fused operations of
-    the EOM's JVP; issue 10). The tangent in u is sum_k k c_k u^(k-1) du (zero where u is
+    the primal one, which XLA would recompute in each consumer (a large share of the fused
+    operations of the EOM's JVP). The tangent in u is sum_k k c_k u^(k-1) du (zero where u is
     clipped), also stored once; the tangent in the coefficients (design sensitivities through
     the vehicle's modes) is the same polynomial of the tangent coefficients."""
     return materialise(horner(u, coeffs))

@@ -70,14 +70,14 @@ def _cast(tree, dtype):
 
 def _mode_sum(phi, q):
     """sum_i phi[..., i] q_i over the 3 modes, written out: a contraction this small as a dot is
-    a separate (slow) kernel in XLA:CPU, as a sum it fuses with its neighbours (issue 10)."""
+    a separate (slow) kernel in XLA:CPU, as a sum it fuses with its neighbours."""
     return sum(phi[..., i] * q[i] for i in range(q.shape[-1]))
 
 
 def _fold0(a, op=operator.add):
     """``op``-reduction over the (short) leading axis, written out: a reduction this small is a
-    kernel of its own in XLA:CPU (a YNNPACK reduce), a chain of slices fuses with its neighbours
-    (issue 10). ``op=operator.or_`` / ``operator.and_`` for flags."""
+    kernel of its own in XLA:CPU (a YNNPACK reduce), a chain of slices fuses with its neighbours.
+    ``op=operator.or_`` / ``operator.and_`` for flags."""
     return functools.reduce(op, [a[i] for i in range(a.shape[0])])
 
 
@@ -365,7 +365,7 @@ def _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
 
 
 def _canonical_inputs(*args):
-    """The flight-condition arguments as arrays with a fixed jit signature (issue 10).
+    """The flight-condition arguments as arrays with a fixed jit signature.
 
     ``equinox.filter_jit`` holds a Python float static, so ``forces(..., Q=0.0, ...)`` would
     compile the whole model again for every new value, and a weakly typed array is a signature
