@@ -6,6 +6,7 @@ The numeric values are part of the file formats (databases store them) and must 
 """
 
 import enum
+import math
 
 
 class Regime(enum.IntFlag):
@@ -85,3 +86,107 @@ def flag(cond, code):
     import jax.numpy as jnp
 
     return jnp.where(cond, jnp.int32(int(code)), jnp.int32(0))
+
+
+# ------------------------------------------------------------------- which variable, which range
+# The range flags (OUT_OF_TABLE1_RANGE, OUT_OF_FIT_RANGE) say only that *a* variable is outside;
+# these host-side helpers name it, with its value and the range, for messages and JSON.
+
+#: Display unit and factor from internal units (ft/s, ft, rad) of the variables that ranges
+#: refer to (the names of ``jaxhsv._paper.TABLE1`` and of a coefficient set's fit ranges).
+_DEG = math.degrees(1.0)  # display factor of an angle in rad
+_DISPLAY = {
+    "V": ("ft/s", 1.0),
+    "h": ("ft", 1.0),
+    "Ma": ("", 1.0),
+    "alpha": ("deg", _DEG),
+    "delta_e": ("deg", _DEG),
+    "Q": ("deg/s", _DEG),
+    "phi": ("", 1.0),
+}
+
+
+def _display(name):
+    if name in _DISPLAY:
+        return _DISPLAY[name]
+    if name.startswith("eta_dot"):
+        return "ft*slug^0.5/s", 1.0
+    if name.startswith("eta"):
+        return "ft*slug^0.5", 1.0
+    return "", 1.0
+
+
+def outside_ranges(values, ranges, *, source="") -> list[dict]:
+    """The variables of ``values`` that lie outside ``ranges``, in display units.
+
+    Args:
+        values: ``{name: number or array}`` in internal units (V ft/s, h ft, angles rad, eta
+            ft*slug^0.5); an array (e.g. a trajectory) is reported by its value furthest
+            outside the range.
+        ranges: ``{name: (lo, hi)}`` in the same units (names missing from ``values`` are
+            skipped).
+        source: what the ranges are (e.g. ``"Table 1"``), copied into each entry.
+
+    Returns:
+        One dict per variable outside: ``{"variable", "value", "range": [lo, hi], "unit",
+        "source"}``, angles in degrees (unit ``"deg"``).
+    """
+    import numpy as np
+
+    out = []
+    for name, (lo, hi) in ranges.items():
+        if name not in values:
+            continue
+        v = np.asarray(values[name], dtype=float).ravel()
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            continue
+        below, above = lo - v.min(), v.max() - hi
+        if below <= 0 and above <= 0:
+            continue
+        worst = float(v.min() if below >= above else v.max())
+        unit, k = _display(name)
+        out.append({"variable": name, "value": worst * k, "range": [lo * k, hi * k],
+                    "unit": unit, "source": source})
+    return out
+
+
+def format_outside(item) -> str:
+    """One entry of ``outside_ranges`` in words: ``eta2 = -0.09995 ft*slug^0.5 is outside
+    [-0.03, 0.04] (Table 1)``."""
+    unit = f" {item['unit']}" if item["unit"] else ""
+    lo, hi = item["range"]
+    src = f" ({item['source']})" if item.get("source") else ""
+    return f"{item['variable']} = {item['value']:.5g}{unit} is outside [{lo:.5g}, {hi:.5g}]{src}"
+
+
+def range_explanations(code, values, fit_ranges=None) -> list[dict]:
+    """``outside_ranges`` for the range flags set in ``code``: the paper's Table 1 ranges for
+    ``OUT_OF_TABLE1_RANGE``, ``fit_ranges`` (``{name: (lo, hi)}``, e.g. a coefficient set's
+    ``range_dict``) for ``OUT_OF_FIT_RANGE``."""
+    from ._paper import TABLE1
+
+    code = int(code)
+    out = []
+    if code & int(Regime.OUT_OF_TABLE1_RANGE):
+        out += outside_ranges(values, TABLE1, source="Table 1")
+    if code & int(Regime.OUT_OF_FIT_RANGE) and fit_ranges:
+        out += outside_ranges(values, dict(fit_ranges), source="fit range")
+    return out
+
+
+def explain(code, values=None, fit_ranges=None) -> list[str]:
+    """``describe(code)``, each range flag's message followed by the variables of ``values``
+    outside the range, their values and the range (``range_explanations``)."""
+    code = int(code)
+    msgs = describe(code)
+    if values is None:
+        return msgs
+    items = range_explanations(code, values, fit_ranges)
+    for flag, src in ((Regime.OUT_OF_TABLE1_RANGE, "Table 1"),
+                      (Regime.OUT_OF_FIT_RANGE, "fit range")):
+        mine = [format_outside({**d, "source": ""}) for d in items if d["source"] == src]
+        if code & int(flag) and mine:
+            i = msgs.index(_MESSAGES[flag])
+            msgs[i] = f"{msgs[i]}: " + "; ".join(mine)
+    return msgs
