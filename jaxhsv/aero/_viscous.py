@@ -77,7 +77,7 @@ def panel_skin_friction(p_e, T_e, M_e, V_e, log10_s, T_w, friction="turbulent"):
     q* = (1/2) rho* V_e^2 are per panel, and log10 Re*_s = log10(rho* V_e/mu*) + log10(s_j), so
     the nodes need only their precomputed log10(s_j): tau_w = q* C_f (same values as
     `skin_friction` to rounding, with one log10 per panel instead of a pow, a log10 and a pow per
-    node; issue 10).
+    node).
 
     Args:
         p_e, T_e, M_e, V_e: edge state per panel (...,) [psf, degR, -, ft/s].

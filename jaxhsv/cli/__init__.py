@@ -98,8 +98,8 @@ def _distributed_active() -> bool:
 def entry() -> None:
     """The ``jaxhsv`` console script: ``main()``, then exit without the interpreter's teardown.
 
-    Tearing down a process that holds XLA executables and thousands of traced objects took
-    0.3-0.7 s of a 4-5 s warm ``jaxhsv trim`` (measured, issue 10); everything the command
+    Tearing down a process that holds XLA executables and thousands of traced objects is a
+    noticeable share of a warm ``jaxhsv trim``; everything the command
     writes is written and flushed before ``main`` returns (files atomically, the persistent
     cache synchronously), so the process ends with ``os._exit`` after flushing stdout and
     stderr. ``JAXHSV_FAST_EXIT=0`` restores the normal exit, and a process in a

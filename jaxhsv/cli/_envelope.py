@@ -1,4 +1,4 @@
-"""``jaxhsv envelope``: trims and linear models over a Mach x altitude grid (issue 12)."""
+"""``jaxhsv envelope``: trims and linear models over a Mach x altitude grid (docs/analysis.md)."""
 
 import os
 import time

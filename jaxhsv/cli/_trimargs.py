@@ -32,7 +32,7 @@ def solve_trim(args):
 
 
 def _flex_keys(model, r):
-    """Physical deflections and eta in the paper's normalisation (issue 11).
+    """Physical deflections and eta in the paper's normalisation (docs/structure.md).
 
     ``delta_tau1_deg``, ``delta_tau2_deg``: Phi1 . eta, Phi2 . eta at this trim from the model's
     own modes (physical angles, comparable with the paper's -2.3835, +0.7047 deg); null for a

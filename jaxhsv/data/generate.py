@@ -63,10 +63,10 @@ INPUT_FIELDS = (
 _DESIGN_VARS = tuple(k for k in INPUT_FIELDS if k not in ("V", "Ma")) + ("speed",)
 
 _LANES = 8  # pad per-device shards to a multiple of this (ours; see _Runner)
-#: Smallest compiled chunk (ours, issue 10): shorter chunks are padded up to it, so the small
-#: calls of one program (the report's database, its fit-figure grids, tests) share one compiled
-#: chunk program per model structure instead of compiling one per length (an FPM chunk program
-#: is 5-7 s of compile; 2,048 FPM points run in about 20 ms).
+#: Smallest compiled chunk (ours): shorter chunks are padded up to it, so the small calls of one
+#: program (the report's database, its fit-figure grids, tests) share one compiled chunk
+#: program per model structure instead of compiling one per length (an FPM chunk program takes
+#: seconds to compile, far longer than 2,048 points take to run).
 MIN_CHUNK = 2048
 
 #: Compiled chunk programs of this process, by everything that shapes them (see _Runner).

@@ -17,7 +17,7 @@ Built-in sets: ``paper_coefficients()`` (Tables 2-6 as printed), ``fitted_coeffi
 (fitted by ``scripts/fit_com.py`` to the physics-based model of the paper-calibrated vehicle,
 shipped as ``jaxhsv/models/data/fitted_coefficients.json``) and
 ``fitted_extended_coefficients()`` (the extended term set with the trim-consistency term,
-``fitted_coefficients_extended.json``; issue 11). Parker's rigid COM is
+``fitted_coefficients_extended.json``; docs/data.md §6a). Parker's rigid COM is
 ``jaxhsv.models.parker``.
 """
 
@@ -498,7 +498,7 @@ FITTED_COEFFICIENTS_PATH = os.path.join(
 
 
 # The extended term set (jaxhsv.fitting.terms.EXTENDED_TERMS) with the trim-consistency term,
-# fitted by `python scripts/fit_com.py --terms extended` (issue 11 item 5; docs/data.md 6a).
+# fitted by `python scripts/fit_com.py --terms extended` (docs/data.md §6a).
 FITTED_EXTENDED_COEFFICIENTS_PATH = os.path.join(
     os.path.dirname(__file__), "data", "fitted_coefficients_extended.json"
 )

@@ -2,7 +2,8 @@
 
 Names: ``fpm`` (physics-based model of a vehicle), ``paper-com`` (the paper's Tables 2-6 as
 printed), ``parker-com`` (Parker et al. 2007 rigid COM), ``fitted-com`` (eq. 30 fitted to our
-physics-based model), ``fitted-com-extended`` (the extended term set, trim-anchored; issue 11).
+physics-based model), ``fitted-com-extended`` (the extended term set, trim-anchored;
+docs/data.md §6a).
 """
 
 import importlib

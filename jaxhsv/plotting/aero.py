@@ -24,8 +24,7 @@ ETA_DOT_FLEX = tuple(_paper.TABLE1[f"eta_dot{i}"][1] for i in (1, 2, 3))
 
 #: Points per compiled sweep (ours): every sweep of these figures, and the trim point on
 #: Figure 6, is padded to a multiple of this, so one compiled program per vehicle-options set
-#: serves them all (issue 10: the report used to compile five sweep programs and a single-point
-#: one, about 25 s of its aero step).
+#: serves them all instead of one program per sweep length and one for the single point.
 SWEEP_BUCKET = 32
 
 
@@ -76,8 +75,8 @@ def _sweep(vehicle, alphas, eta, eta_dot):
     The viscous option only adds a "viscous" category of surface loads (`jaxhsv.models.fpm`:
     no state, regime flag or other force depends on it), so the inviscid model's totals are
     the rigid and unsteady categories of the same evaluation: one compiled program serves the
-    four curves of Figures 4-5 and Figure 6 (issue 10: the second options set was a second
-    program, ~7.5 s of the report's cold aero step). Tested against the inviscid model itself
+    four curves of Figures 4-5 and Figure 6 (a second options set would be a second compiled
+    program). Tested against the inviscid model itself
     (tests/test_fpm_figures.py)."""
     from ..atmosphere import us76
     from ..models.fpm import PhysicsModel
@@ -288,7 +287,7 @@ def figure6_summary(data):
     """The Figure 6 claims (peak, trend on each side, Δτ2 coupling) from the plotted data.
 
     The report text, the README row and the figure's annotation all quote these numbers, so
-    text and curve cannot disagree (issue 14).
+    text and curve cannot disagree.
 
     Args:
         data: dict from `figure6_data`.

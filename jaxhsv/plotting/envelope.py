@@ -1,4 +1,5 @@
-"""Maps over Mach x altitude of an envelope of trims and linear models (issue 12).
+"""Maps over Mach x altitude of an envelope of trims and linear models
+(docs/analysis.md).
 
 Panels: alpha, delta_e, phi at trim; the short-period pole (its largest real part: the unstable
 pole where > 0); the phugoid's largest real part (where it crosses the axis, a contour at 0);

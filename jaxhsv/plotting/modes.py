@@ -42,7 +42,7 @@ def plot_mode_shapes(modes, path, *, title=None, n_points=201):
         title or "Elastic mode shapes of the free-free beam (mass-normalised)", fontsize=11
     )
     ax.grid(alpha=0.3)
-    # below the axes: inside, the legend covered modes 2-3 aft of xi = 60 ft (issue 14)
+    # below the axes: inside, the legend would cover modes 2-3 aft of xi = 60 ft
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, fontsize=9, frameon=False)
     try:
         return _save_atomic(fig, path)

@@ -201,7 +201,7 @@ def _point_in_polygon(px, py, poly):
 
 
 def canonical(vehicle: Vehicle) -> Vehicle:
-    """The same vehicle with every floating-point leaf a strongly typed array (issue 10).
+    """The same vehicle with every floating-point leaf a strongly typed array.
 
     A leaf set by ``eqx.tree_at(lambda v: v.x_cg, veh, 57.0)`` is a Python float, and one set to
     ``jnp.asarray(57.0)`` is a *weakly typed* array. Both are legal, but a Python float is a
@@ -263,7 +263,7 @@ def validate(vehicle: Vehicle) -> Vehicle:
             f"vehicle outline does not close: L_f + L_n + L_a = {tot:.6g} ft but L = {v['L']:.6g}"
             " ft (they must be equal)"
         )
-    g = _geometry_jit(vehicle)  # one compiled program, not ~17 eager ones (issue 10)
+    g = _geometry_jit(vehicle)  # one compiled program, not ~17 eager ones
     t2 = float(g.tau_2)
     if not 0 < t2 < 60 * units.DEG:
         raise ValueError(
