@@ -1,4 +1,4 @@
-"""Linear models across a Mach x altitude envelope (issue 12, docs/contract.md §10, §12).
+"""Linear models across a Mach x altitude envelope (docs/contract.md §10, §12).
 
 ``linearize_envelope`` trims the whole grid in one compiled call (``trim_envelope``: a scan over
 the Mach rows, a vmap over the altitudes, continuation in Mach) and takes the linear model at
@@ -37,7 +37,7 @@ from ._linear import OUTPUTS, StateSpace, _output_matrix, classify_modes, poles,
 from ._trim import _TRIM_MESSAGES, TrimBounds, TrimCode, TrimResult, trim_envelope
 
 
-#: The SISO pairs whose transmission zeros are computed at every point (issue 12).
+#: The SISO pairs whose transmission zeros are computed at every point.
 ZERO_PAIRS = (("delta_e", "V"), ("delta_e", "gamma"), ("delta_e", "h"))
 
 FORMAT = "jaxhsv-envelope"
@@ -323,7 +323,7 @@ def linearize_envelope(
             non-finite values.
 
     References:
-        docs/contract.md §10; issue 12.
+        docs/contract.md §10; docs/data.md §9.
     """
     ms = _check_axis("mach", mach, 1.0, None, True)
     hs = _check_axis("altitude", altitude, -16404.0, 282152.0, False, unit="ft")
@@ -426,8 +426,7 @@ def linearize_envelope_chunked(
     columns differently (measured on Parker's COM, 6 x 5 grid with failing points, 1 and 2
     chunks: at most 4e-16 of each array's largest entry on A, B and the trims; tested to
     1e-12). A last-bit difference can swap the order of a complex-conjugate pair of zeros.
-    (Before the Jacobian became a loop over columns, issue 10, Parker's COM happened to be
-    bit-identical at these batch sizes; a batch of 1 against 30 was not even then.) A grid of at most ``CHUNK_POINTS`` points is one
+    A grid of at most ``CHUNK_POINTS`` points is one
     chunk by default, i.e. exactly one ``linearize_envelope`` call. For a given chunking the
     result does not depend on the number of processes (tested bit for bit). The last chunk is
     padded by repeating its last altitude (one compilation for all chunks) and trimmed after.

@@ -3,7 +3,7 @@
 A and B are exact Jacobians of the equations of motion (``jax.jacfwd``), from the compiled
 kernel ``dynamics.eom_jacobian_jit`` that the trim's iterations also call, so a trim followed by
 a linearisation compiles the model once. A central-difference cross-check is available on request (``check=True``): it
-compiles a second program, so it is opt-in (issue 10). Poles, zeros and modes work on concrete
+compiles a second program, so it is opt-in. Poles, zeros and modes work on concrete
 numbers (NumPy/SciPy), after the linearisation.
 """
 
@@ -95,7 +95,7 @@ def _fd_check(model, x0, u0, A, B, steps):
 def _fd_check_kernel(model, x0, u0, A, B, steps):
     """Concrete path: the same central differences from 2 (n_x + 2) calls of the shared
     compiled kernel ``eom_jacobian_jit`` (its xdot output), so the check compiles nothing new
-    (issue 10: the cross-check used to be a second copy of the model, 13 s of compile)."""
+    (a separate finite-difference program would be a second copy of the model to compile)."""
     n_x = x0.shape[0]
     z0 = np.concatenate([np.asarray(x0), np.asarray(u0)])
     steps = np.asarray(steps)

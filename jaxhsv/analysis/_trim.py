@@ -11,15 +11,15 @@ Residuals, each scaled to a dimensionless number of order one per unit error (ou
 Bounds by a smooth reparameterisation, p = lo + (hi - lo)(1 + tanh z)/2, so every iterate is in
 range and an infeasible request drives z to large |z| instead of leaving the valid domain.
 
-The solver (ours, issue 10) is a Levenberg-Marquardt iteration (damped Newton with Marquardt's
+The solver (ours) is a Levenberg-Marquardt iteration (damped Newton with Marquardt's
 diagonal scaling; a step is kept only if it lowers the sum of squared residuals, otherwise the
 damping grows): quadratic near a zero-residual root, and it stays finite where a bound makes the
 Jacobian singular, so the diagnostics can say which residual could not be zeroed (plain Newton,
 solver='newton', diverges there). Each iteration evaluates the model *once*, value and Jacobian
 together (``dynamics.eom_jacobian``), and carries the result in the loop state, so the trim
 program holds one copy of the model's graph and the diagnostics at the returned point (residual,
-Jacobian condition number, A and B) need no further evaluation. (The optimistix solvers this
-replaced inlined the model about five times per iteration: issue 10.) Convergence is decided
+Jacobian condition number, A and B) need no further evaluation. (A general-purpose solver such
+as optimistix's inlines the model about five times per iteration.) Convergence is decided
 *here*, from the residual at the returned point, never from the iteration's stopping rule
 alone. Derivatives of the trim with respect to any model parameter, V or h come from the
 implicit function theorem (a ``jax.custom_jvp`` around the loop that reuses the loop's own last
@@ -548,8 +548,8 @@ def _implicit_solve_jvp(static, max_steps, newton, primals, tangents):
     theorem for F(z) = 0). dF/dz is the loop's own last evaluation (``ev.Jp`` times the
     diagonal d p / d z, the matrix of every Levenberg-Marquardt step), so the derivative
     program holds the solver loop and one forward-mode evaluation of the residual, and no
-    second linearisation of the model in z (``lax.custom_root`` linearised F in z again and
-    built its matrix column by column: issue 10). The solution does not depend on the guess
+    second linearisation of the model in z (``lax.custom_root`` would linearise F in z again and
+    build its matrix column by column). The solution does not depend on the guess
     z0; the evaluation, iteration count and flag are not differentiated (zero tangents)."""
     arrays, V, h, z0, lo, hi = primals
     t_arrays, tV, th, _, tlo, thi = tangents
@@ -847,7 +847,7 @@ def _envelope_core_impl(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, 
 # The envelope's programs go through the on-disk program store (jaxhsv._aot) like the trim's
 # kernel: a warm process (a later CLI call, or every process of a multi-process run, whose
 # non-zero ranks never read JAX's persistent cache on CPU) loads the exported program instead
-# of tracing the vmapped trim again (13 s of a 23 s warm `jaxhsv envelope --model fpm`, issue 10).
+# of tracing the vmapped trim again (most of a warm `jaxhsv envelope --model fpm` otherwise).
 _envelope_core = _aot.exported(_envelope_core_impl, "trim_envelope_core", bulk=True)
 
 

@@ -3,7 +3,7 @@
 See docs/data.md. ``fit`` (optax or exact), ``goodness_of_fit``, the term libraries
 (``PAPER_TERMS``, ``EXTENDED_TERMS``, ``term_set``, ``parse_term``, ``design_matrix``),
 ``compare`` (fitted vs paper) and ``consistency`` (trim anchors for ``fit(anchors=...)``;
-trims and poles of several models side by side; issue 11).
+trims and poles of several models side by side; docs/data.md §5-§6a).
 """
 
 from ..models.com import CoefficientSet as CoefficientSet

@@ -1,5 +1,5 @@
 """A surrogate judged by use: trim anchors for the fit, and trims/poles of several models side
-by side (issue 11 item 5).
+by side (docs/data.md §6a).
 
 ``trim_anchors(model, points)`` trims the physics-based model at each (Mach, altitude) and
 returns its force coefficients at those trim states, in the field layout of a database, for the

@@ -20,7 +20,7 @@ per iteration) -- faster, but its value suffers cancellation near the minimum, w
 line search at a relative gradient of about 1e-8 (measured), so it is not the default. ``method="lstsq"``: the exact minimiser by ``jnp.linalg.lstsq`` (SVD) of
 the scaled, weighted, ridge-augmented system -- the cross-check.
 
-**Anchors** (a trim-consistency term, issue 11 item 5): ``anchors`` are k extra points (the
+**Anchors** (a trim-consistency term, docs/data.md §6a): ``anchors`` are k extra points (the
 physics-based model's coefficients at its trim states, see ``trim_anchors``) that enter the
 objective as
 

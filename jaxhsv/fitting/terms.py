@@ -2,8 +2,8 @@
 ``jaxhsv.models._terms`` (which the curve-fit model also uses, so imports flow one way).
 
 ``PAPER_TERMS`` maps each force coefficient to its eq. 30 / Tables 2-6 term names;
-``EXTENDED_TERMS`` adds the terms eq. 30 misses for our physics-based model (issue 11 item 5,
-docs/data.md section 6a); ``term_set(name)`` picks one by name (``"paper"``, ``"extended"``);
+``EXTENDED_TERMS`` adds the terms eq. 30 misses for our physics-based model (docs/data.md
+§6a); ``term_set(name)`` picks one by name (``"paper"``, ``"extended"``);
 ``parse_term`` / ``evaluate_terms`` handle user-defined terms (products and integer powers of
 the variables in ``VARIABLES``); ``design_matrix`` builds the matrix from a database.
 """
@@ -26,7 +26,7 @@ def _extend(base, added):
     return tuple(body + [t for t in added if t not in body] + ["1"])
 
 
-# Terms added to eq. 30 (ours, issue 11 item 5; selected by forward stepwise regression on a
+# Terms added to eq. 30 (ours; selected by forward stepwise regression on a
 # 20,000-sample FPM database over the fit envelope, then made uniform per group; docs/data.md
 # section 6a). Why, by group:
 # - phi, phi^2 (and Ma*phi, alpha*phi): the nozzle plume's pressure on the aftbody grows with the
