@@ -1,4 +1,4 @@
-"""Report step: the eq. 30 COM fit beside the extended one (issue 11 item 5).
+"""Report step: the eq. 30 COM fit beside the extended one (docs/data.md §6a).
 
 Both shipped coefficient sets (``jaxhsv/models/data/fitted_coefficients.json``, eq. 30 terms;
 ``fitted_coefficients_extended.json``, extended terms with the trim-consistency term) are shown

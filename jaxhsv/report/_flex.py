@@ -1,4 +1,4 @@
-"""Report step for the flexible coupling (issue 11 items 3, 4, 7): can the beam give the paper's
+"""Report step for the flexible coupling: can the beam give the paper's
 deflections (the reachable set), is the long-period mode unstable and what moves it, and Figure 6
 explained from the engine chain.
 
@@ -44,11 +44,11 @@ def _missing(path, script):
 
 
 # --------------------------------------------------------------------------------------------
-# item 3: the reachable set of the deflections
+# the reachable set of the deflections (docs/structure.md)
 
 
 def deflection_blocks(study):
-    """Blocks (h3/text/table) and comparison rows for the deflection study (item 3)."""
+    """Blocks (h3/text/table) and comparison rows for the deflection study."""
     if study is None:
         return [("text", _missing(DEFLECTION_STUDY, "scripts/calibrate_deflections.py"))], [], {}
     p1, p2 = _paper.DELTA_TAU_DEG
@@ -133,8 +133,8 @@ def deflection_blocks(study):
     )
     m_tot = study.get("provenance", {}).get("m_total_slug_per_ft", float("nan"))
     text = (
-        "**Can the beam give the paper's deflections at trim?** (issue 11 item 3; "
-        "`scripts/calibrate_deflections.py`, docs/structure.md.) With the eq. 27 frequencies "
+        "**Can the beam give the paper's deflections at trim?** "
+        "(`scripts/calibrate_deflections.py`; docs/structure.md.) With the eq. 27 frequencies "
         "held to < 1e-9, the beam (log-Legendre degree 1–4 mass and stiffness, three point masses "
         "in documented bays: forebody payload 5–45 ft, fuel 30–70 ft, engine 47–67 ft; total "
         f"mass {m_tot:.2f} slug/ft = the vehicle's) was optimised for the most negative Δτ1 and "
@@ -146,7 +146,7 @@ def deflection_blocks(study):
         f"{rq['shipped_beam_static_dtau_deg'][1]:+.4f}° (paper {p1:+.4f}°, {p2:+.4f}°)."
     )
     blocks = [
-        ("h3", "The deflections at trim: reachable set (item 3)"),
+        ("h3", "The deflections at trim (paper §3.1): the reachable set"),
         ("text", text),
         ("table", header, table),
     ]
@@ -238,7 +238,7 @@ def deflection_blocks(study):
 
 
 # --------------------------------------------------------------------------------------------
-# item 4 / (a): the long-period mode
+# the long-period mode
 
 
 def long_period(ctx, sens):
@@ -358,7 +358,7 @@ def long_period(ctx, sens):
 
 
 # --------------------------------------------------------------------------------------------
-# item 7: Figure 6 from the engine chain
+# Figure 6 from the engine chain (docs/propulsion.md)
 
 
 def _f6_index(f6, x):
@@ -366,7 +366,7 @@ def _f6_index(f6, x):
 
 
 def figure6_blocks(f6, own_dtau1_deg=None):
-    """Blocks and rows for Figure 6 from the engine-chain sweep (item 7)."""
+    """Blocks and rows for Figure 6 from the engine-chain sweep."""
     if f6 is None:
         return [("text", _missing(FIGURE6_PHYSICS, "scripts/explain_figure6.py"))], [], {}
     s, sc = f6["fpm_call_summary"], f6["cowl_fixed_summary"]
@@ -429,7 +429,7 @@ def figure6_blocks(f6, own_dtau1_deg=None):
         }
     ]
     blocks = [
-        ("h3", "Figure 6 physically: thrust versus Δτ1 from the engine chain (item 7)"),
+        ("h3", "Figure 6 from the engine chain: thrust versus Δτ1"),
         ("text", figure6_text(f6, own_dtau1_deg)),
         ("table", header, table),
     ]
@@ -486,7 +486,7 @@ def figure6_text(f6, own_dtau1_deg=None):
         f"(T = {s['peak_T']:.0f} lbf/ft)**: below the peak the capture gain wins, above it the "
         f"specific-thrust loss does. "
         f"So the paper's 'thrust decreases as the deflection increases' holds here for Δτ1 > "
-        f"{pk:+.2f}° (Δτ1 counted with SPEC's sign){own}; and, reading "
+        f"{pk:+.2f}° (Δτ1 counted with the sign of docs/contract.md §1){own}; and, reading "
         f"'deflection' as the size of a nose-down Δτ1, for Δτ1 < {pk:+.2f}°. The paper's own trim "
         f"Δτ1 = {s['paper_dtau1_deg']:+.4g}° lies below the peak, where T rises with Δτ1 "
         f"(T = {T_paper:.0f} lbf/ft there), on the capture side: there the paper's "
@@ -496,7 +496,7 @@ def figure6_text(f6, own_dtau1_deg=None):
     )
     if sn is not None:
         txt += (
-            f" The peak belongs to the short nozzle: with the quoted A_n = 6.35 (SPEC §4) the "
+            f" The peak belongs to the short nozzle: with the quoted A_n = 6.35 (docs/contract.md §4) the "
             f"flow leaves faster than it came and T rises over the whole sweep "
             f"({f6['nozzle_quoted']['T'][0]:.0f} → {f6['nozzle_quoted']['T'][-1]:.0f} lbf/ft), "
             "as docs/propulsion.md found for the literature engine."
@@ -517,16 +517,16 @@ def _own_dtau1_deg(ctx):
 
 
 def step_flex(ctx):
-    """The flexible-coupling section (issue 11 items 3, 4, 7) from the shipped study files."""
+    """The flexible-coupling section from the shipped study files."""
     b1, r1, d1 = deflection_blocks(_load(DEFLECTION_STUDY))
     b2, r2, d2 = long_period(ctx, _load(EIGEN_SENSITIVITY))
     b3, r3, d3 = figure6_blocks(_load(FIGURE6_PHYSICS), _own_dtau1_deg(ctx))
     return {
-        "title": "The flexible coupling: deflections, long-period mode, Figure 6 (issue 11)",
+        "title": "The flexible coupling: deflections at trim, the long-period mode, Figure 6",
         "text": "Read from the shipped study files (scripts/calibrate_deflections.py, "
         "scripts/eigen_sensitivity.py, scripts/explain_figure6.py); nothing is "
         "recalibrated here. Physical angles Δτ compare directly with the paper's "
-        "(SPEC §5).",
+        "(docs/contract.md §5).",
         "blocks": b1 + b2 + b3,
         "rows": r1 + r2 + r3,
         "data": {"deflections": d1, "long_period": d2, "figure6": d3},

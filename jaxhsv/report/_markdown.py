@@ -3,8 +3,8 @@ rendered to Markdown and to a self-contained HTML page. No dependency beyond the
 
 Text blocks may carry the small Markdown subset the report uses (``#``-headings, pipe tables,
 ``-`` lists, ``**bold**``, ``*italic*``, ```code```, ``[links](url)``); `markdown_to_html`
-converts exactly that subset, so report.md and report.html say the same thing (issue 14: the
-HTML used to escape such text and show it raw).
+converts exactly that subset, so report.md and report.html say the same thing (escaped
+as plain text, the HTML would show the Markdown raw).
 """
 
 import html

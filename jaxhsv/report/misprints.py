@@ -1,10 +1,11 @@
-"""The paper's misprints and inconsistencies (SPEC sections 3-9) and what jaxhsv does instead."""
+"""The paper's misprints and inconsistencies (docs/contract.md, "The paper's misprints") and what
+jaxhsv does instead."""
 
 MISPRINTS = [
     (
         "eq. 18",
         "T* = T[1 + M² + 0.58(T_w/T − 1)]",
-        "Eckert's reference temperature T* = T_e[1 + 0.032 M_e² + 0.58(T_w/T_e − 1)] (SPEC 6.3).",
+        "Eckert's reference temperature T* = T_e[1 + 0.032 M_e² + 0.58(T_w/T_e − 1)] (docs/contract.md §6.3).",
     ),
     (
         "eq. 19",
@@ -14,7 +15,7 @@ MISPRINTS = [
     (
         "eq. 22",
         "inconsistent signs in L_vis, D_vis (D_vis = N sin α − A cos α)",
-        "Friction added as body-axis force vectors before eq. 23 converts to lift/drag (SPEC 6.3).",
+        "Friction added as body-axis force vectors before eq. 23 converts to lift/drag (docs/contract.md §6.3).",
     ),
     (
         "eqs. 14-16",
@@ -29,21 +30,22 @@ MISPRINTS = [
     (
         "eq. 26",
         "q̇ = I_yy/M, θ̇ = a, θ called 'pitch acceleration'",
-        "Q̇ = M/I_yy, θ̇ = Q, θ is the pitch angle (SPEC 8).",
+        "Q̇ = M/I_yy, θ̇ = Q, θ is the pitch angle (docs/contract.md §8).",
     ),
     ("eq. 27", "second 'ω2 = 94.8203'", "Read as ω3 = 94.8203 rad/s."),
     (
         "section 2.1",
         "'uniform free-free beam'",
         "A uniform beam gives frequency ratios 2.76, 5.40, not the paper's 2.42, 4.80: the beam "
-        "was non-uniform; jaxhsv calibrates a non-uniform beam to eq. 27 (SPEC 5, 11).",
+        "was non-uniform; jaxhsv calibrates a non-uniform beam to eq. 27 "
+        "(docs/contract.md §5, §11).",
     ),
     (
         "Table 7 / eq. 2",
         "η in 'ft·slug'",
         "With mass-normalised modes η is not in ft·slug: per unit span (mass per length and "
-        "span, slug/ft²) η is in (slug·ft)^½, so that φ η is in ft; SPEC 1 writes ft·slug^½, "
-        "the unit for a beam of unit span (docs/structure.md).",
+        "span, slug/ft²) η is in (slug·ft)^½, so that φ η is in ft; docs/contract.md §1 writes "
+        "ft·slug^½, the unit for a beam of unit span (docs/structure.md).",
     ),
     (
         "eq. 30",
