@@ -23,8 +23,8 @@ from ._flex import step_flex
 from ._markdown import AGREES, CALIBRATED, DIFFERS, Report, fmt_range, fmt_roots, html_problems
 
 
-# Paper values (the paper in shared/paper/), one copy in jaxhsv._paper: eq. 27, section 3.1,
-# Table 7, section 3.3; and Parker et al. (2007) COM check values (issue 5; SPEC 9).
+# Paper values, one copy in jaxhsv._paper: eq. 27, section 3.1, Table 7, section 3.3; and
+# Parker et al. (2007) COM check values (docs/contract.md §9).
 PAPER_OMEGA = _paper.OMEGA  # rad/s, eq. 27
 PAPER_DELTA_TAU_DEG = _paper.DELTA_TAU_DEG  # deg, section 3.1 at the Table 7 eta
 TABLE7 = dict(_paper.TABLE7)
@@ -43,7 +43,7 @@ def _c(z):
     return [z.real, z.imag]
 
 
-ETA_UNIT = "(slug·ft)^½"  # mass normalisation per unit span (docs/structure.md, issue 14)
+ETA_UNIT = "(slug·ft)^½"  # mass normalisation per unit span (docs/structure.md)
 
 
 class _Ctx:
@@ -79,7 +79,8 @@ def step_vehicle(ctx):
     text = (
         f"Vehicle used: **{ctx.vehicle_name}**. "
         + (
-            "The paper-calibrated vehicle is the literature vehicle (SPEC 4 geometry) with the "
+            "The paper-calibrated vehicle is the literature vehicle (the paper's Figures 1–2 with "
+            "the literature-quoted dimensions of docs/contract.md §4) with the "
             "beam calibrated to eq. 27 (scripts/calibrate_beam.py)"
             + (
                 " and the unknown mass/CG/elevator/engine/wall parameters calibrated to the "
@@ -89,7 +90,8 @@ def step_vehicle(ctx):
                 "are the literature defaults."
             )
             if ctx.vehicle_name == "calibrated"
-            else "The literature vehicle: SPEC 4 defaults and documented choices, uncalibrated."
+            else "The literature vehicle: the literature-quoted dimensions of docs/contract.md §4 "
+            "and the documented choices of docs/model.md, uncalibrated."
             if ctx.vehicle_name == "literature"
             else "A user vehicle (a vehicle file and/or --set changes, docs/vehicle.md): no "
             "number of it is marked calibrated."
@@ -138,7 +140,7 @@ def step_structure(ctx):
             "quantity": "mixed, not comparable: the paper's Table 7 η × our mode slopes → Δτ1 [deg]",
             "paper": PAPER_DELTA_TAU_DEG[0],
             "jaxhsv": math.degrees(dt1),
-            "note": "the paper's η are in its own normalisation (SPEC §5); the physical "
+            "note": "the paper's η are in its own normalisation (docs/contract.md §5); the physical "
             "deflections at our own trim are in the summary and the trim section",
         },
         {
@@ -235,7 +237,7 @@ def step_aero(ctx):
             "note": ("reproduced" if f6["paper_trend_holds"] else "only partly reproduced")
             + ": "
             + f6["text"]
-            + " Sign convention (SPEC §1): Δτ1 = Φ1·η adds to the forebody "
+            + " Sign convention (docs/contract.md §1): Δτ1 = Φ1·η adds to the forebody "
             "incidence τ1L + α; the paper's Δτ1 at its trim is "
             f"{PAPER_DELTA_TAU_DEG[0]:+.5g}° (§3.1). See docs/propulsion.md on the sign of the "
             "paper's Figure 6.",
@@ -243,7 +245,7 @@ def step_aero(ctx):
     ]
     cap6 = (
         "Figure 6 equivalent: thrust vs the forebody deflection Δτ1 at Mach 8, 85,000 ft and "
-        "the Table 7 α, δe, φ. Sign convention (SPEC §1): Δτ1 = Φ1·η is the rotation of the "
+        "the Table 7 α, δe, φ. Sign convention (docs/contract.md §1): Δτ1 = Φ1·η is the rotation of the "
         "forebody at the nose and adds to its incidence (Δτ1 > 0 turns the forebody further "
         "into the flow); each Δτ1 is produced by the minimum-norm η, which also moves Δτ2 "
         "(top axis). Filled markers: η inside the paper's Table 1 ranges; hollow: outside "
@@ -455,7 +457,7 @@ def _fit_blocks(cmp):
 
 def _trim_rows(name, tr, note, eta_note=None):
     """Comparison rows of one trim; an unconverged trim says so once per row, the message itself
-    goes once into the section text (issue 14: it used to be repeated in every row)."""
+    goes once into the section text, not into every row."""
     conv = bool(np.asarray(tr.converged))
     eta_note = note if eta_note is None else eta_note
     rows = [
@@ -539,7 +541,7 @@ def step_trim(ctx):
     tr_pc = trim(pc, mach=TABLE7["mach"], altitude=TABLE7["h"])
     data["paper_com"] = _trim_dict(tr_pc)
     rows += _trim_rows("paper COM (Tables 2-6 as printed)", tr_pc, "paper's own coefficients")
-    text = "The paper's printed coefficient set (Tables 2-6) is not self-consistent (SPEC 9). "
+    text = "The paper's printed coefficient set (Tables 2-6) is not self-consistent (docs/contract.md §9). "
     failed = [
         (n, t)
         for n, t in (
@@ -774,7 +776,7 @@ STEPS = [
 ]
 RUN_ORDER = ("vehicle", "structure", "fit", "trim", "aero", "stability", "flex", "parker",
              "misprints")
-RUN_ORDER += ("com_extended",)  # issue 11 item 5: after trim (reads the FPM trim)
+RUN_ORDER += ("com_extended",)  # after trim: it reads the FPM trim
 
 
 # --------------------------------------------------------------------------------------------
@@ -835,7 +837,7 @@ def _summary_rows(sections, vehicle_name="calibrated", tol=0.05):
     tr = sections.get("trim", {})
     if st.get("status") == "ok" and tr.get("status") == "ok" and tr["data"]["fpm"]["converged"]:
         # physical deflections Phi . eta at our own trim: independent of each mode's sign and
-        # scale, so they compare directly with the paper's (SPEC section 5)
+        # scale, so they compare directly with the paper's (docs/contract.md §5)
         eta_own = np.asarray(tr["data"]["fpm"]["eta"])
         dt = [math.degrees(float(np.dot(st["data"][k], eta_own))) for k in ("Phi1", "Phi2")]
         ok = all(_rel(o, p) < tol for o, p in zip(dt, PAPER_DELTA_TAU_DEG))
