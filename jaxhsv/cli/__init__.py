@@ -46,10 +46,18 @@ def _configure_jax():
         print(f"jaxhsv: warning: {str(w.message).removeprefix('jaxhsv: ')}", file=sys.stderr)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line usage errors: ``jaxhsv CMD: error: ... (see jaxhsv CMD --help)``
+    and exit status 2, like the commands' own ValueErrors (no usage block)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from jaxhsv import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="jaxhsv",
         description="Differentiable flexible air-breathing hypersonic vehicle model (JAX).",
     )
@@ -76,6 +84,10 @@ def main(argv=None) -> int:
         return int(args.func(args) or 0)
     except ValueError as exc:  # bad user input: clear message, no traceback
         print(f"jaxhsv {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file that cannot be read or written: one line, no traceback
+        what = f"{exc.filename}: " if exc.filename else ""
+        print(f"jaxhsv {args.command}: error: {what}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except ImportError as exc:  # a missing package: its name and install line, no traceback
         from .._deps import MissingDependencyError

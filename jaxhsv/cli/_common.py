@@ -1,6 +1,8 @@
 """Helpers shared by the CLI sub-commands."""
 
 import json
+import math
+import os
 
 import numpy as np
 
@@ -8,21 +10,55 @@ from .._io import atomic_write_text as atomic_write_text
 
 
 def to_jsonable(obj):
-    """Convert arrays/NumPy scalars (recursively) to plain Python for json.dumps."""
+    """Plain Python for a strict JSON writer, recursively (docs/cli.md, "Conventions").
+
+    Arrays and NumPy scalars become lists and numbers; a complex number (Python or NumPy, also
+    inside arrays) becomes the pair ``[re, im]``; every non-finite float (NaN, +-inf), also
+    inside nested lists and arrays, becomes ``None`` (JSON ``null``), so that the output parses
+    with any strict JSON parser.
+    """
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
+    if isinstance(obj, complex):
+        return [to_jsonable(obj.real), to_jsonable(obj.imag)]
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
     if hasattr(obj, "shape") or isinstance(obj, (np.generic,)):
         arr = np.asarray(obj)
         if np.iscomplexobj(arr):
             arr = np.stack([arr.real, arr.imag], axis=-1)
-        return arr.tolist()
+        return to_jsonable(arr.tolist())
     return obj
 
 
 def print_json(obj):
-    print(json.dumps(to_jsonable(obj), indent=2))
+    """Print ``obj`` as strict JSON (``to_jsonable``; ``allow_nan=False`` guards the rule)."""
+    print(json.dumps(to_jsonable(obj), indent=2, allow_nan=False))
+
+
+def check_output_path(flag, path, suffixes=None):
+    """ValueError unless ``path`` (the value of option ``flag``) can be written: not a folder,
+    its nearest existing parent a writable folder, and (with ``suffixes``) a known file type.
+    Run before any work, so that a bad path fails at once."""
+    if path is None:
+        return
+    if os.path.isdir(path):
+        raise ValueError(f"{flag} {path}: is a directory; give a file name")
+    d = os.path.dirname(os.path.abspath(path))
+    parent = d
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
+        raise ValueError(f"{flag} {path}: cannot write in {parent}")
+    if suffixes is not None:
+        ext = os.path.splitext(path)[1].lower().lstrip(".")
+        if ext not in suffixes:
+            raise ValueError(
+                f"{flag} {path}: unsupported file type {ext!r}; use one of "
+                + ", ".join(sorted(suffixes))
+            )
 
 
 def add_vehicle_arg(parser):

@@ -4,7 +4,13 @@ import json
 import os
 import sys
 
-from ._common import add_vehicle_arg, check_vehicle_applies, print_json, vehicle_from_args
+from ._common import (
+    add_vehicle_arg,
+    check_output_path,
+    check_vehicle_applies,
+    print_json,
+    vehicle_from_args,
+)
 
 
 MODELS = ("fpm", "paper-com", "parker-com", "fitted-com")
@@ -117,6 +123,7 @@ def _run(args, dist):
         raise ValueError(f"--samples={args.samples} must be >= 1")
     if args.chunk_size < 1:
         raise ValueError(f"--chunk-size={args.chunk_size} must be >= 1")
+    _check_out(args.out)
     if args.spec:
         if not os.path.exists(args.spec):
             raise ValueError(f"--spec {args.spec}: no such file")
@@ -208,8 +215,4 @@ def _run(args, dist):
 
 
 def _check_out(path):
-    if os.path.isdir(path):
-        raise ValueError(f"--out {path}: is a directory; give a file name")
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
-        raise ValueError(f"--out {path}: cannot write in {parent}")
+    check_output_path("--out", path)

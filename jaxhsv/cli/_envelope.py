@@ -3,7 +3,7 @@
 import os
 import time
 
-from ._common import add_vehicle_arg, model_from_args, print_json
+from ._common import add_vehicle_arg, check_output_path as _check_out, model_from_args, print_json
 from ._trimargs import MODELS
 
 
@@ -105,26 +105,6 @@ def _axis(flag, lo, hi, n, vmin, vmin_open, vmax, unit=""):
             f"{flag} LO HI = {lo:g} {hi:g} with {n} values: give LO < HI or a grid of 1"
         )
     return np.linspace(lo, hi, n) if n > 1 else np.array([lo])
-
-
-def _check_out(flag, path, suffixes=None):
-    if path is None:
-        return
-    if os.path.isdir(path):
-        raise ValueError(f"{flag} {path}: is a directory; give a file name")
-    d = os.path.dirname(os.path.abspath(path))
-    parent = d
-    while not os.path.exists(parent):
-        parent = os.path.dirname(parent)
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
-        raise ValueError(f"{flag} {path}: cannot write in {parent}")
-    if suffixes is not None:
-        ext = os.path.splitext(path)[1].lower().lstrip(".")
-        if ext not in suffixes:
-            raise ValueError(
-                f"{flag} {path}: unsupported file type {ext!r}; use one of "
-                + ", ".join(sorted(suffixes))
-            )
 
 
 def run(args):

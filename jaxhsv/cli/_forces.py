@@ -37,12 +37,16 @@ def compute(args):
     import jax.numpy as jnp
 
     from .. import units
-    from .._results import describe, names
-    from .._validate import check_range
+    from .._results import explain, names, range_explanations
+    from .._validate import check_finite, check_range
     from ..atmosphere import H_MAX_FT, H_MIN_FT, us76
     from ..models.fpm import SURFACE_NAMES, physics_forces
 
     check_range("--mach", args.mach, 1.0, None, lo_open=True)
+    for flag, v in (("--alpha-deg", args.alpha_deg), ("--delta-e-deg", args.delta_e_deg),
+                    ("--phi", args.phi), ("--q-deg-s", args.q_deg_s), ("--eta", args.eta),
+                    ("--eta-dot", args.eta_dot)):
+        check_finite(flag, np.asarray(v, dtype=float))
     check_range("--altitude-ft", args.altitude_ft, H_MIN_FT, H_MAX_FT, unit="ft")
     veh = vehicle_from_args(args)
     V = args.mach * float(us76(args.altitude_ft).a)
@@ -50,6 +54,10 @@ def compute(args):
                        args.q_deg_s * units.DEG, jnp.asarray(args.eta), jnp.asarray(args.eta_dot),
                        args.delta_e_deg * units.DEG, args.phi)
     code = int(f.regime)
+    point = {"V": V, "h": args.altitude_ft, "alpha": args.alpha_deg * units.DEG,
+             "delta_e": args.delta_e_deg * units.DEG, "phi": args.phi,
+             **{f"eta{i}": e for i, e in enumerate(args.eta, 1)},
+             **{f"eta_dot{i}": e for i, e in enumerate(args.eta_dot, 1)}}
     ex = f.extras
     breakdown = {}
     for c in ("rigid", "unsteady", "viscous"):
@@ -70,7 +78,8 @@ def compute(args):
         "M_thrust": float(ex["M_thrust"]),
         "dtau1_deg": float(ex["dtau1"]) / units.DEG, "dtau2_deg": float(ex["dtau2"]) / units.DEG,
         "qbar_psf": float(ex["qbar"]),
-        "regime": code, "regime_names": names(code), "regime_messages": describe(code),
+        "regime": code, "regime_names": names(code), "regime_messages": explain(code, point),
+        "outside_ranges": range_explanations(code, point),
         "breakdown": breakdown, "engine": engine,
         "units": {"L": "lbf/ft", "D": "lbf/ft", "T": "lbf/ft", "M": "lbf*ft/ft",
                   "N": "lbf*ft/ft per (ft*slug^0.5)"},

@@ -4,8 +4,10 @@ import os
 
 import numpy as np
 
+from ..analysis._linear import OUTPUTS
+from ..dynamics._eom import INPUTS
 from ._common import print_json
-from ._trimargs import add_condition_args, solve_trim, trim_dict
+from ._trimargs import add_condition_args, print_trim, solve_trim, trim_dict
 
 
 def add_parser(subparsers):
@@ -19,8 +21,10 @@ def add_parser(subparsers):
     )
     add_condition_args(p)
     p.add_argument("--plot", metavar="PATH", help="write the pole-zero map (paper Figure 9)")
-    p.add_argument("--input", default="delta_e", help="input of the plotted zeros")
-    p.add_argument("--output", default="V", help="output of the plotted zeros")
+    p.add_argument("--input", default="delta_e", choices=INPUTS,
+                   help="input of the printed and plotted zeros (default delta_e)")
+    p.add_argument("--output", default="V", choices=OUTPUTS,
+                   help="output of the printed and plotted zeros (default V)")
     p.add_argument("--check-fd", action="store_true",
                    help="also compare A, B with a central-difference Jacobian "
                    "(fd_max_rel_diff; 30 more calls of the compiled kernel, no new compile)")
@@ -54,6 +58,12 @@ def compute(model, r, check_fd=False):
     }
 
 
+def _figure_types():
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return set(FigureCanvasBase.get_supported_filetypes())
+
+
 def _mode_dict(mode):
     """A classified mode as JSON, with ``stable`` (every eigenvalue has Re < 0) and
     ``max_real_part`` [1/s]: how far the least stable eigenvalue is from the imaginary axis, so a
@@ -65,9 +75,13 @@ def _mode_dict(mode):
 
 
 def run(args):
+    if args.plot:
+        from ._common import check_output_path as _check_out
+
+        _check_out("--plot", args.plot, _figure_types())
     model, r = solve_trim(args)
     if not bool(r.converged):
-        raise ValueError("cannot linearise: " + r.message())
+        raise ValueError("cannot linearise: " + r.message(cli=True, model=model))
     ss, out = compute(model, r, check_fd=args.check_fd)
     if args.plot:
         from ..plotting.linear import plot_pole_zero
@@ -76,7 +90,7 @@ def run(args):
     if args.json:
         print_json(out)
         return 0
-    print(r.message())
+    print_trim(r, model)
     print("poles [1/s]:")
     for re, im in out["poles"]:
         print(f"  {re:+.6g} {im:+.6g}j")

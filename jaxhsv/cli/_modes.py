@@ -55,6 +55,12 @@ def compute(which, sets=None):
 
 
 def run(args):
+    if not args.no_figure:
+        from ._common import check_output_path as _check_out
+
+        if os.path.exists(args.out_dir) and not os.path.isdir(args.out_dir):
+            raise ValueError(f"--out-dir {args.out_dir}: is a file; give a folder")
+        _check_out("--out-dir", os.path.join(args.out_dir, "modes.png"))
     beam = vehicle_from_args(args).beam
     md, out = compute(args.vehicle, args.set)
     label = vehicle_label(args)

@@ -24,6 +24,12 @@ def add_parser(sub):
 def run(args):
     from jaxhsv.report.reproduce import reproduce
 
+    from ._common import check_output_path
+
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise ValueError(f"--out {args.out}: is a file; give a folder")
+    check_output_path("--out", os.path.join(args.out, "report.md"))
+
     res = reproduce(args.out, quick=args.quick, vehicle=args.vehicle, progress=not args.quiet,
                     sets=args.set)
     report = os.path.join(os.path.abspath(args.out), "report.md")

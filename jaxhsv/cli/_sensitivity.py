@@ -4,7 +4,7 @@ respect to vehicle parameters (docs/analysis.md, "Design sensitivities")."""
 import math
 
 from ._common import print_json
-from ._trimargs import add_condition_args, trim_dict
+from ._trimargs import add_condition_args, check_condition_args, print_trim, trim_dict
 
 
 def add_parser(subparsers):
@@ -40,10 +40,15 @@ def run(args):
     if len(set(args.wrt)) != len(args.wrt):
         dup = sorted({w for w in args.wrt if args.wrt.count(w) > 1})
         raise ValueError(f"--wrt names a parameter twice: {', '.join(dup)}")
+    g3 = check_condition_args(args)
+    if args.solver != "lm":
+        raise ValueError(f"--solver {args.solver}: the sensitivity's trim uses lm only")
     model = model_from_args(args)
     kw = ({"velocity": args.velocity_fps} if args.velocity_fps is not None
           else {"mach": 8.0 if args.mach is None else args.mach})
-    s = sensitivity(model, args.wrt, altitude=args.altitude_ft, **kw)
+    if g3 is not None:
+        kw["guess"] = [*g3, *([0.0] * int(model.n_modes))]
+    s = sensitivity(model, args.wrt, altitude=args.altitude_ft, max_steps=args.max_steps, **kw)
     from ..analysis._sensitivity import OUTPUT_UNITS
 
     out = {
@@ -60,7 +65,7 @@ def run(args):
     if args.json:
         print_json(out)
         return 0
-    print(s.trim.message())
+    print_trim(s.trim, model)
     print("derivatives per unit of each parameter (units: `jaxhsv vehicle`); poles, zeros 1/s")
     print(s.table())
     return 0

@@ -6,7 +6,7 @@ import os
 import numpy as np
 
 from ._common import atomic_write_text, print_json, vehicle_label
-from ._trimargs import add_condition_args, solve_trim, trim_dict
+from ._trimargs import add_condition_args, check_condition_args, print_trim, solve_trim, trim_dict
 
 
 def add_parser(subparsers):
@@ -212,7 +212,7 @@ def run(args):
 
     import jax.numpy as jnp
 
-    from .._results import describe
+    from .._results import explain, range_explanations
     from .._validate import check_finite, check_range
     from ..dynamics import SimCode, describe_sim, doublet_input, simulate, step_input
 
@@ -221,9 +221,23 @@ def run(args):
     for flag, v in (("--amplitude", args.amplitude), ("--t-on", args.t_on),
                     ("--width", args.width)):
         check_finite(flag, v)
-    model, r = solve_trim(args)
+    if args.input == "doublet":
+        check_range("--width", args.width, 0.0, None, lo_open=True, unit="s")
+    from ..dynamics import state_names
+    from ._common import check_output_path as _check_out, model_from_args
+    from ._linearize import _figure_types
+
+    _check_out("--csv", args.csv)
+    if args.figure:
+        _check_out("--figure", args.figure, _figure_types())
+    if args.lqr_max_dev and args.feedback != "lqr":
+        raise ValueError("--lqr-max-dev needs --feedback lqr")
+    check_condition_args(args)
+    model = model_from_args(args, coeffs=args.coeffs)
+    _max_devs(args.lqr_max_dev, state_names(model.n_modes))  # its errors before the trim
+    model, r = solve_trim(args, model)
     if not bool(r.converged):
-        raise ValueError("cannot simulate from trim: " + r.message())
+        raise ValueError("cannot simulate from trim: " + r.message(cli=True, model=model))
     ch = 0 if args.channel == "delta_e" else 1
     amp = float(np.radians(args.amplitude)) if ch == 0 else float(args.amplitude)
     base = r.u
@@ -239,8 +253,6 @@ def run(args):
         K, fb_info, dt = _lqr_design(args, model, r)
         Kj, x_trim = jnp.asarray(K), jnp.asarray(r.x)
         feedback = lambda t, x: -Kj @ (x - x_trim)
-    elif args.lqr_max_dev:
-        raise ValueError("--lqr-max-dev needs --feedback lqr")
     n_steps = max(1, int(round(args.duration / dt)))
     n_save = min(n_steps, 2000) + 1
     sol = simulate(model, r.x, args.duration, inputs=base if fn is None else fn,
@@ -260,6 +272,10 @@ def run(args):
 
         fig = os.fspath(plot_response(sol, args.figure,
                                       title=f"{args.model}: {args.input} on {args.channel}"))
+    # The rollout's variables for the range flags' explanations (the extremes are reported).
+    traj = {(f"eta_dot{nm[3:-4]}" if nm.endswith("_dot") else nm): np.asarray(sol.xs)[:, i]
+            for i, nm in enumerate(sol.state_names)}
+    traj.update(delta_e=np.asarray(sol.us)[:, 0], phi=np.asarray(sol.us)[:, 1])
     out = {
         "trim": trim_dict(r, model),
         "result": int(sol.result),
@@ -270,14 +286,15 @@ def run(args):
         "csv": os.fspath(args.csv),
         "figure": fig,
         "dt": dt,
-        "regime_messages": describe(sol.regime),
+        "regime_messages": explain(sol.regime, traj),
+        "outside_ranges": range_explanations(sol.regime, traj),
         "input_range": _input_range(sol),
         "feedback": fb_info,
     }
     if args.json:
         print_json(_nan_to_none(out))
     else:
-        print(r.message())
+        print_trim(r, model)
         if fb_info["type"] == "lqr":
             _print_lqr(fb_info)
         print(f"rollout {args.duration:g} s: " + "; ".join(out["messages"])

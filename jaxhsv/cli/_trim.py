@@ -1,7 +1,7 @@
 """``jaxhsv trim``: steady level-flight trim of a model (docs/contract.md §10)."""
 
 from ._common import print_json
-from ._trimargs import add_condition_args, solve_trim, trim_dict
+from ._trimargs import add_condition_args, print_trim, solve_trim, trim_dict
 
 
 def add_parser(subparsers):
@@ -20,7 +20,7 @@ def run(args):
     if args.json:
         print_json(out)
     else:
-        print(out["message"])
+        print_trim(r, model)
         if out["eta"]:
             print("eta = " + ", ".join(f"{e:.6g}" for e in out["eta"]) + " ft*slug^0.5")
     return 0 if out["converged"] else 1

@@ -16,19 +16,88 @@ def add_condition_args(p):
     add_vehicle_arg(p)
     p.add_argument("--coeffs", metavar="FILE",
                    help="with --model fitted-com: a coefficient file from `jaxhsv fit --out`")
+    p.add_argument("--guess", metavar="ALPHA_DEG,DELTA_E_DEG,PHI",
+                   help="starting point of the trim iteration (default 1.5,5,0.4; eta starts "
+                   "at 0), inside |alpha| < 10 deg, |delta_e| < 30 deg, 0 < phi < 1.5")
+    p.add_argument("--max-steps", type=int, default=100, metavar="N",
+                   help="most model evaluations of the trim iteration (default 100)")
+    p.add_argument("--solver", choices=SOLVERS, default="lm",
+                   help="trim iteration: lm (default, Levenberg-Marquardt) or newton "
+                   "(undamped; fastest from a good guess)")
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 
-def solve_trim(args):
-    """(model, TrimResult) for the parsed condition (Mach 8 if neither speed is given)."""
+SOLVERS = ("lm", "newton")
+
+
+def parse_guess(text):
+    """``--guess ALPHA_DEG,DELTA_E_DEG,PHI`` as (alpha [rad], delta_e [rad], phi), or None."""
+    import math
+
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        vals = [float(v) for v in parts]
+    except ValueError:
+        vals = []
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"--guess {text!r}: expected three finite numbers "
+                         "ALPHA_DEG,DELTA_E_DEG,PHI, e.g. --guess 1.5,5,0.4")
+    bad = [f"{nm} = {v:g}{u} (allowed {rng})" for nm, v, u, ok, rng in (
+        ("ALPHA_DEG", vals[0], " deg", abs(vals[0]) < 10.0, "-10 < ALPHA_DEG < 10"),
+        ("DELTA_E_DEG", vals[1], " deg", abs(vals[1]) < 30.0, "-30 < DELTA_E_DEG < 30"),
+        ("PHI", vals[2], "", 0.0 < vals[2] < 1.5, "0 < PHI < 1.5")) if not ok]
+    if bad:
+        raise ValueError(f"--guess {text!r}: " + "; ".join(bad) + " (the trim's bounds)")
+    return (math.radians(vals[0]), math.radians(vals[1]), vals[2])
+
+
+def check_condition_args(args):
+    """ValueError for a bad flight condition or trim option, before any model is built."""
+    from .._validate import check_range
+    from ..atmosphere import H_MAX_FT, H_MIN_FT
+
+    if args.mach is not None:
+        check_range("--mach", args.mach, 1.0, None, lo_open=True)
+    if args.velocity_fps is not None:
+        check_range("--velocity-fps", args.velocity_fps, 0.0, None, lo_open=True, unit="ft/s")
+    check_range("--altitude-ft", args.altitude_ft, H_MIN_FT, H_MAX_FT, unit="ft")
+    if hasattr(args, "max_steps") and args.max_steps < 1:
+        raise ValueError(f"--max-steps {args.max_steps}: must be >= 1")
+    if getattr(args, "coeffs", None) is not None and args.model != "fitted-com":
+        raise ValueError(f"--coeffs applies to --model fitted-com only (got --model "
+                         f"{args.model})")
+    return parse_guess(getattr(args, "guess", None))
+
+
+def solve_trim(args, model=None):
+    """(model, TrimResult) for the parsed condition (Mach 8 if neither speed is given); the
+    model of ``args`` unless ``model`` is given."""
+    import numpy as np
+
     from ..analysis import trim
 
-    model = model_from_args(args, coeffs=getattr(args, "coeffs", None))
+    g3 = check_condition_args(args)
+    if model is None:
+        model = model_from_args(args, coeffs=getattr(args, "coeffs", None))
+    guess = None if g3 is None else np.concatenate([g3, np.zeros(int(model.n_modes))])
+    kw = {"guess": guess, "max_steps": getattr(args, "max_steps", 100),
+          "solver": getattr(args, "solver", "lm")}
     if args.velocity_fps is not None:
-        r = trim(model, velocity=args.velocity_fps, altitude=args.altitude_ft)
+        r = trim(model, velocity=args.velocity_fps, altitude=args.altitude_ft, **kw)
     else:
-        r = trim(model, mach=8.0 if args.mach is None else args.mach, altitude=args.altitude_ft)
+        r = trim(model, mach=8.0 if args.mach is None else args.mach, altitude=args.altitude_ft,
+                 **kw)
     return model, r
+
+
+def print_trim(r, model):
+    """The trim's message and, for a converged trim, one ``warning:`` line per warning (e.g.
+    a variable outside the paper's Table 1 ranges, with its value and the range)."""
+    print(r.message(cli=True, model=model))
+    for w in r.warnings(model):
+        print(f"warning: {w}")
 
 
 def _flex_keys(model, r):
@@ -74,7 +143,9 @@ def trim_dict(r, model=None):
         "converged": bool(r.converged),
         "residual_norm": float(r.residual_norm),
         "result": int(r.result),
-        "message": r.message(),
+        "message": r.message(cli=True, model=model),
+        "warnings": r.warnings(model),
+        "outside_ranges": r.outside_ranges(model),
         "mach": float(r.mach),
         "velocity_fps": float(r.V),
         "altitude_ft": float(r.h),

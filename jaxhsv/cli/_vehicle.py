@@ -1,9 +1,14 @@
 """``jaxhsv vehicle``: show, change and save the vehicle's parameters (docs/vehicle.md)."""
 
-import json
 import os
 
-from ._common import add_vehicle_arg, vehicle_from_args, vehicle_label
+from ._common import (
+    add_vehicle_arg,
+    check_output_path,
+    print_json,
+    vehicle_from_args,
+    vehicle_label,
+)
 
 
 def add_parser(subparsers):
@@ -57,12 +62,13 @@ def run(args):
     if args.write:
         if os.path.isdir(args.write):
             raise ValueError(f"--write {args.write!r} is a folder; give a file path")
+        check_output_path("--write", args.write)
         written = os.path.abspath(os.fspath(
             save_vehicle(veh, args.write, base=args.base or base, full=args.full)))
     if args.json:
         out = {"vehicle": args.vehicle, "vehicle_set": list(args.set), "base": base, **info,
                "masses": MASSES_STATEMENT, "written": written}
-        print(json.dumps(out, indent=2, allow_nan=False))
+        print_json(out)
         return 0
     print(f"vehicle {vehicle_label(args)} (base {base}); values in the units shown, angles rad")
     rows = [(k, _fmt(d["value"]), d["unit"], d["source"], d["range"])

@@ -1066,7 +1066,8 @@ def reproduce(out_dir="out", *, quick=False, vehicle="calibrated", progress=True
     if problems and progress:
         print("report.html problems:\n  " + "\n  ".join(problems), file=sys.stderr)
     atomic_write_text(
-        os.path.join(out_dir, "results.json"), json.dumps(_jsonable(results), indent=2)
+        os.path.join(out_dir, "results.json"),
+        json.dumps(_jsonable(results), indent=2, allow_nan=False),
     )
     return results
 
@@ -1077,9 +1078,11 @@ def _jsonable(o):
     if isinstance(o, (list, tuple)):
         return [_jsonable(v) for v in o]
     if isinstance(o, (np.generic,)):
-        return o.item()
+        return _jsonable(o.item())
     if hasattr(o, "shape"):
-        return np.asarray(o).tolist()
+        return _jsonable(np.asarray(o).tolist())
+    if isinstance(o, complex):  # the CLI's one form of a complex number (docs/cli.md)
+        return [_jsonable(o.real), _jsonable(o.imag)]
     if isinstance(o, float) and not math.isfinite(o):
         return None
     return o
