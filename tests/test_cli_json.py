@@ -118,3 +118,16 @@ def test_sensitivity_uncertainty_json(capsys, tmp_path):
     if importlib.util.find_spec("jaxhsv.cli._uncertainty") is not None:
         _run_json(["uncertainty", "--mach", "8", "--samples", "2", "--vary", "m=5", "--quiet"],
                   capsys)
+
+
+def test_fpm_trim_text_names_the_cause(capsys):
+    """200,000 ft: the solver stops where the next step thermally chokes the combustor, and the
+    message says the vehicle cannot trim there; 26,000 ft (metres typed as feet) converges far
+    outside Table 1, and a warning line names eta1 with its value and range."""
+    assert main(["trim", "--mach", "8", "--altitude-ft", "200000"]) == 1
+    out = capsys.readouterr().out
+    assert "cannot trim at this condition" in out and "thermally chokes" in out
+    assert "--mach/--altitude-ft" in out and "`guess`" not in out
+    assert main(["trim", "--mach", "8", "--altitude-ft", "26000"]) == 0
+    warn = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("warning:")]
+    assert len(warn) == 1 and "eta1 = 4.19" in warn[0] and "[-0.3, 0.4]" in warn[0]
