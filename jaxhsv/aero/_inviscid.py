@@ -87,7 +87,8 @@ def chavez_schmidt_pressure(s, p_e, p_inf, L_a):
     Returns:
         Pressure [psf]; p(0) = p_e, p(L_a) = p_inf.
 
-    Source: Chavez & Schmidt (1994) distribution as used by Bolender & Doman; docs/contract.md §6.1.
+    Source: Chavez & Schmidt (1994) distribution as used by Bolender & Doman;
+    docs/contract.md §6.1.
     """
     return p_e / (1.0 + (s / L_a) * (p_e / p_inf - 1.0))
 

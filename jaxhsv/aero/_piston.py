@@ -1,4 +1,5 @@
-"""Unsteady flexible effects by first-order (linear) piston theory (paper eqs. 9-13, docs/contract.md §6.2).
+"""Unsteady flexible effects by first-order (linear) piston theory (paper eqs. 9-13,
+docs/contract.md §6.2).
 
 Derivation (docs/model.md): a surface point at station xi, offset d = zeta - z_beam from the
 beam's neutral axis, moves with the Euler-Bernoulli kinematics of w = sum phi_i eta_i (positive
@@ -21,7 +22,8 @@ def surface_velocity(w_dot, slope_rate, offset, x, z, Q=None):
         slope_rate: sum phi_i' eta_dot_i [rad/s].
         offset: d = zeta - z_beam, offset of the point below the beam axis [ft].
         x, z: body-axis position relative to the CG [ft] (used only with ``Q``).
-        Q: pitch rate [rad/s] for the optional rigid-rate term Q x r (None: off, docs/contract.md §6.2).
+        Q: pitch rate [rad/s] for the optional rigid-rate term Q x r (None: off,
+            docs/contract.md §6.2).
 
     Returns:
         (..., 2) array (v_x, v_z).

@@ -1,4 +1,5 @@
-"""Viscous skin friction by Eckert's reference-temperature method (paper 2.2.3, docs/contract.md §6.3).
+"""Viscous skin friction by Eckert's reference-temperature method (paper 2.2.3,
+docs/contract.md §6.3).
 
 The paper's eq. 18 prints T* = T[1 + M^2 + 0.58(T_w/T - 1)] (a misprint: the M^2 coefficient is
 0.032) and eq. 19 uses the freestream dynamic pressure; we use Eckert's formula with the edge

@@ -29,7 +29,8 @@ from ..models._terms import VARIABLES
 METHODS = ("halton", "lhs", "uniform", "grid")
 
 # Values of unsampled variables [ours]: the paper's trim condition (Table 7: Mach 8 at
-# 85,000 ft; V = 8 * 980.95 ft/s with the US76 speed of sound, docs/contract.md §2), rigid, no rates.
+# 85,000 ft; V = 8 * 980.95 ft/s with the US76 speed of sound, docs/contract.md §2), rigid, no
+# rates.
 DEFAULT_FIXED = {
     "V": 7847.6,
     "h": 85000.0,

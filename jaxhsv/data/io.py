@@ -324,7 +324,8 @@ def load_database(path, *, verify: bool = True, fields=None) -> Database:
 
 
 def model_provenance(model) -> dict:
-    """The part of every file's provenance that names the code and the model (docs/contract.md §12):
+    """The part of every file's provenance that names the code and the model
+    (docs/contract.md §12):
     package, jax and numpy versions, the model's class and parameters (`describe_model`)."""
     import jax
 

@@ -1,4 +1,4 @@
-"""Equations of motion (docs/contract.md §8) and differentiable rollouts (docs/contract.md §10)."""
+"""Equations of motion (docs/contract.md §8) and differentiable rollouts (§10)."""
 
 from ._eom import (
     INPUTS as INPUTS,

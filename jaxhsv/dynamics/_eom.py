@@ -1,4 +1,5 @@
-"""Longitudinal equations of motion of a flexible air-breathing hypersonic vehicle (docs/contract.md §8).
+"""Longitudinal equations of motion of a flexible air-breathing hypersonic vehicle
+(docs/contract.md §8).
 
 The paper's eq. 26 with its misprints corrected (q_dot = M/I_yy, theta_dot = Q), flat Earth,
 constant g, written once for any ``AbstractModel`` (the physics-based model or a curve fit).
@@ -34,7 +35,8 @@ def state_names(n_modes: int) -> tuple[str, ...]:
 
 
 def state_units(n_modes: int) -> tuple[str, ...]:
-    """Units of the states of ``state_names(n_modes)`` (eta in ft*slug^0.5, docs/contract.md §1)."""
+    """Units of the states of ``state_names(n_modes)`` (eta in ft*slug^0.5, docs/contract.md
+    §1)."""
     out = [STATE_UNITS[s] for s in RIGID_STATES]
     for _ in range(n_modes):
         out += ["ft*slug^0.5", "ft*slug^0.5/s"]

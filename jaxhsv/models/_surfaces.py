@@ -17,7 +17,7 @@ beam axis): S = sum_j q_j G_j, then (``resolve``)
     F_x = d_x S_0,  F_z = d_z S_0,  M = d_x S_1 - d_z S_2,  N = d_z S_3:6 + d_x S_6:9.
 
 A uniform load (the steady pressure on a flat panel) needs only q times the column sums of G, so
-the node sums of the old per-node code collapse to moments computed once. Only the plume-loaded
+per-node sums of the load collapse to moments computed once. Only the plume-loaded
 aftbody, whose quadrature nodes move with the exit-pressure ratio, evaluates mode shapes per
 flight condition (a Chebyshev table over the aftbody's stations).
 """

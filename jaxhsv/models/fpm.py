@@ -249,7 +249,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     st = materialise(state_from_turn(turns, p_inf, T_inf, gam))
     regime = regime | _fold0(st.regime, operator.or_)
 
-    # --- engine (paper section 2.3, docs/contract.md §7); the bow shock is the forebody panel's turn -------
+    # --- engine (paper section 2.3, docs/contract.md §7); the bow shock is the forebody's turn --
     bow = jax.tree_util.tree_map(lambda a: a[1], turns)
     eng = engine(M_inf, p_inf, T_inf, d_fb, x.phi, veh.L_f, veh.tau_1L + dtau1, veh.h_i, veh.A_d,
                  veh.A_n, veh.eta_c, veh.f_st, veh.H_f, jnp.asarray(gam, dtype), bow=bow)
@@ -291,7 +291,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     Fe_z = sum(arr[c][1][4] for c in cats)
     N_gen = N_gen + Fe_z * el.phi_h + Fe_x * el.d_h * el.dphi_h
 
-    # --- totals (eq. 17, 23; docs/contract.md §6.4) --------------------------------------------------------
+    # --- totals (eq. 17, 23; docs/contract.md §6.4) ---------------------------------------------
     Fx_t = sum(_fold0(arr[c][0]) for c in cats)
     Fz_t = sum(_fold0(arr[c][1]) for c in cats)
     M_aero = sum(_fold0(arr[c][2]) for c in cats)
@@ -396,7 +396,8 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
 
     Args:
         vehicle: `jaxhsv.vehicle.Vehicle` (its ``options`` switch the unsteady and viscous
-            effects, docs/contract.md §6.4; with eta = eta_dot = 0 and viscous off this is the rigid steady
+            effects, docs/contract.md §6.4; with eta = eta_dot = 0 and viscous off this is the
+            rigid steady
             inviscid model).
         V: airspeed [ft/s], Mach > 1 (Table 1: 7500-11000).
         h: geometric altitude [ft], US76 range -16,404 ... 282,152.
@@ -416,7 +417,8 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
     Raises:
         ValueError: concrete out-of-range / non-finite / wrongly shaped arguments.
 
-    Source: paper sections 2.2-2.3, docs/contract.md §6-§7; derivations in docs/model.md. jit-compiled
+    Source: paper sections 2.2-2.3, docs/contract.md §6-§7; derivations in docs/model.md.
+    jit-compiled
     (one compilation per vehicle options and dtype); vmap over the flight-condition arguments.
     """
     _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi)

@@ -28,7 +28,7 @@ from ..atmosphere import us76
 from .base import AbstractModel, Forces
 
 
-# --- exponential atmosphere [parker] (docs/contract.md §2) -------------------------------------------
+# --- exponential atmosphere [parker] (docs/contract.md §2) ----------------------------------
 RHO0 = 6.7429e-5  # slug/ft^3, density at H0 [parker]
 H0 = 85000.0  # ft, reference altitude [parker]
 HS = 21358.8  # ft, density scale height [parker]
@@ -162,7 +162,8 @@ class ParkerCOM(AbstractModel):
         return np.zeros((0,))
 
     def density(self, h):
-        """Exponential-atmosphere density [slug/ft^3] at altitude ``h`` [ft] (docs/contract.md §2)."""
+        """Exponential-atmosphere density [slug/ft^3] at altitude ``h`` [ft] (docs/contract.md
+        §2)."""
         dt = _dtype(h)
         return exponential_density(h, *(jnp.asarray(p, dt) for p in (self.rho0, self.h0, self.hs)))
 

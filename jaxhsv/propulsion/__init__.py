@@ -1,4 +1,5 @@
-"""jaxhsv.propulsion: the quasi-one-dimensional scramjet of docs/contract.md §7 (paper section 2.3).
+"""jaxhsv.propulsion: the quasi-one-dimensional scramjet of docs/contract.md §7 (paper
+section 2.3).
 
 See ``docs/propulsion.md`` for the chain, the capture geometry and the regime codes.
 """

@@ -29,7 +29,8 @@ from .._validate import check_range
 STATION_NAMES = ("inf", "1", "2", "3", "4", "e")
 
 #: Engine parameters of the Bolender-Doman reference vehicle, as plain Python floats (no JAX array
-#: is created at import). Tags as in docs/contract.md: [lit] literature-quoted, not verified; [ours] ours.
+#: is created at import). Tags as in docs/contract.md: [lit] literature-quoted, not verified;
+#: [ours] ours.
 LITERATURE_ENGINE = {
     "L_f": 47.0,  # ft, forebody length nose -> inlet (docs/contract.md §4) [lit]
     "tau_1L": 6.2 * units.DEG,  # rad, lower forebody angle (docs/contract.md §4) [lit]
@@ -373,7 +374,8 @@ def _validate(
 def scramjet_engine(
     M_inf, p_inf, T_inf, delta_fb, phi, *, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma=1.4
 ) -> EngineResult:
-    """Quasi-one-dimensional scramjet of docs/contract.md §7: capture, inlet, combustor, nozzle, thrust.
+    """Quasi-one-dimensional scramjet of docs/contract.md §7: capture, inlet, combustor, nozzle,
+    thrust.
 
     Chain: bow shock by ``delta_fb`` (station 1) -> cowl shock turning the flow by ``tau_1L`` back
     parallel to the engine axis (2) -> isentropic diffuser A3/A2 = A_d (3) -> constant-area
@@ -392,7 +394,8 @@ def scramjet_engine(
         M_inf: freestream Mach number [-], > 1.
         p_inf: freestream static pressure [psf], > 0.
         T_inf: freestream static temperature [degR], > 0.
-        delta_fb: forebody turning angle tau_1L + alpha + dtau_1 [rad] (docs/contract.md §1, §6.1);
+        delta_fb: forebody turning angle tau_1L + alpha + dtau_1 [rad]
+            (docs/contract.md §1, §6.1);
             > 0 a bow shock, <= 0 a Prandtl-Meyer expansion bounded by the Mach wave; must stay
             below the detachment angle.
         phi: fuel equivalence ratio [-], >= 0 (0 = no heat addition).

@@ -496,7 +496,8 @@ def figure6_text(f6, own_dtau1_deg=None):
     )
     if sn is not None:
         txt += (
-            f" The peak belongs to the short nozzle: with the quoted A_n = 6.35 (docs/contract.md §4) the "
+            f" The peak belongs to the short nozzle: with the quoted A_n = 6.35 "
+            f"(docs/contract.md §4) the "
             f"flow leaves faster than it came and T rises over the whole sweep "
             f"({f6['nozzle_quoted']['T'][0]:.0f} → {f6['nozzle_quoted']['T'][-1]:.0f} lbf/ft), "
             "as docs/propulsion.md found for the literature engine."

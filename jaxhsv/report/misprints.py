@@ -5,7 +5,8 @@ MISPRINTS = [
     (
         "eq. 18",
         "T* = T[1 + M² + 0.58(T_w/T − 1)]",
-        "Eckert's reference temperature T* = T_e[1 + 0.032 M_e² + 0.58(T_w/T_e − 1)] (docs/contract.md §6.3).",
+        "Eckert's reference temperature T* = T_e[1 + 0.032 M_e² + 0.58(T_w/T_e − 1)] "
+        "(docs/contract.md §6.3).",
     ),
     (
         "eq. 19",
@@ -15,7 +16,8 @@ MISPRINTS = [
     (
         "eq. 22",
         "inconsistent signs in L_vis, D_vis (D_vis = N sin α − A cos α)",
-        "Friction added as body-axis force vectors before eq. 23 converts to lift/drag (docs/contract.md §6.3).",
+        "Friction added as body-axis force vectors before eq. 23 converts to lift/drag "
+        "(docs/contract.md §6.3).",
     ),
     (
         "eqs. 14-16",

@@ -140,7 +140,8 @@ def step_structure(ctx):
             "quantity": "mixed, not comparable: the paper's Table 7 η × our mode slopes → Δτ1 [deg]",
             "paper": PAPER_DELTA_TAU_DEG[0],
             "jaxhsv": math.degrees(dt1),
-            "note": "the paper's η are in its own normalisation (docs/contract.md §5); the physical "
+            "note": "the paper's η are in its own normalisation (docs/contract.md §5); the "
+            "physical "
             "deflections at our own trim are in the summary and the trim section",
         },
         {
@@ -245,7 +246,8 @@ def step_aero(ctx):
     ]
     cap6 = (
         "Figure 6 equivalent: thrust vs the forebody deflection Δτ1 at Mach 8, 85,000 ft and "
-        "the Table 7 α, δe, φ. Sign convention (docs/contract.md §1): Δτ1 = Φ1·η is the rotation of the "
+        "the Table 7 α, δe, φ. Sign convention (docs/contract.md §1): Δτ1 = Φ1·η is the rotation "
+        "of the "
         "forebody at the nose and adds to its incidence (Δτ1 > 0 turns the forebody further "
         "into the flow); each Δτ1 is produced by the minimum-norm η, which also moves Δτ2 "
         "(top axis). Filled markers: η inside the paper's Table 1 ranges; hollow: outside "
@@ -541,7 +543,10 @@ def step_trim(ctx):
     tr_pc = trim(pc, mach=TABLE7["mach"], altitude=TABLE7["h"])
     data["paper_com"] = _trim_dict(tr_pc)
     rows += _trim_rows("paper COM (Tables 2-6 as printed)", tr_pc, "paper's own coefficients")
-    text = "The paper's printed coefficient set (Tables 2-6) is not self-consistent (docs/contract.md §9). "
+    text = (
+        "The paper's printed coefficient set (Tables 2-6) is not self-consistent "
+        "(docs/contract.md §9). "
+    )
     failed = [
         (n, t)
         for n, t in (

@@ -1,4 +1,5 @@
-"""The free-free Euler-Bernoulli beam that models the fuselage (paper §2.1, docs/contract.md §5)."""
+"""The free-free Euler-Bernoulli beam that models the fuselage (paper §2.1, docs/contract.md
+§5)."""
 
 import json
 import os

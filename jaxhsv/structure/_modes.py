@@ -34,7 +34,8 @@ class Modes(eqx.Module):
 
     Mode i is phi_i(xi) = sum_j coeffs[j, i] psi_j(xi / L) with psi the rigid + uniform-beam
     basis; phi_i is mass-normalised (int m phi_i phi_j dxi + sum_k m_k phi_i(xi_k) phi_j(xi_k)
-    = delta_ij, so phi has units (slug/ft)^-1/2 and eta ft slug^1/2, docs/contract.md §1), with phi_i(0) > 0.
+    = delta_ij, so phi has units (slug/ft)^-1/2 and eta ft slug^1/2, docs/contract.md §1), with
+    phi_i(0) > 0.
 
     Attributes:
         omega: (n_modes,) natural frequencies [rad/s], ascending.
@@ -71,7 +72,8 @@ class Modes(eqx.Module):
 
     def dphi(self, xi):
         """Mode slopes dphi_i/dxi [(slug/ft)^-1/2 / ft] at ``xi`` [ft]; shape ``xi.shape +
-        (n_modes,)``; valid 0 <= xi <= L. A positive slope adds to the local incidence (docs/contract.md §1)."""
+        (n_modes,)``; valid 0 <= xi <= L. A positive slope adds to the local incidence
+        (docs/contract.md §1)."""
         return self._eval(xi, 1)
 
     def ddphi(self, xi):
@@ -89,7 +91,8 @@ class Modes(eqx.Module):
         return self.dphi(self.length)
 
     def delta_tau(self, eta):
-        """Flexible rotations of the forebody and aftbody (paper eqs. 6-7, 28; docs/contract.md §1).
+        """Flexible rotations of the forebody and aftbody (paper eqs. 6-7, 28;
+        docs/contract.md §1).
 
         Args:
             eta: modal coordinates [ft slug^1/2], shape (..., n_modes).
@@ -190,13 +193,15 @@ def modes(beam: Beam, n_modes: int = 3) -> Modes:
     Raises:
         ValueError: n_modes not an int in [1, n_basis], or ``beam`` not a Beam.
 
-    Source: paper §2.1 eqs. 1-3 and §3.1 eqs. 27-28; docs/contract.md §5 and §1 (normalisation, sign).
+    Source: paper §2.1 eqs. 1-3 and §3.1 eqs. 27-28; docs/contract.md §5 and §1 (normalisation,
+    sign).
     jit-compiled; differentiable with respect to every array field of the beam (the elastic
     eigenvalues must be distinct, which they are for a 1-D beam).
 
     Known issue (jaxlib 0.10.x, CPU): a large ``jax.vmap`` of ``modes`` (hundreds of beams or more, worst
     with a gradient) can hang inside ``block_until_ready``: concurrent batched LAPACK calls block
-    every intra-op worker (``scripts/repro_lapack_deadlock.py`` reproduces it; docs/performance.md). Set ``PJRT_NPROC``
+    every intra-op worker (``scripts/repro_lapack_deadlock.py`` reproduces it;
+    docs/performance.md). Set ``PJRT_NPROC``
     above the program's LAPACK calls (32 for vmap + jacrev) or to 1 before JAX starts.
     """
     if not isinstance(beam, Beam):
