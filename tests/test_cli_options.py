@@ -193,13 +193,14 @@ CASES = [
     # fit
     ("fit", "--database", FIT),
     ("fit", "--database", ["fit", "--database", MALFORMED, "--out", "c.json"]),
-    ("fit", "--out", ["fit", "--database", MALFORMED, "--out", BLOCKED]),
+    ("fit", "--out", [*FIT[:-1], BLOCKED]),
     ("fit", "--method", [*FIT, "--method", "bogus"]),
     ("fit", "--terms", [*FIT, "--terms", "bogus"]),
-    ("fit", "--anchor-point", [*FIT, "--anchor-point", "nan", "85000"]),
+    ("fit", "--terms", [*FIT, "--terms", MALFORMED]),
+    ("fit", "--anchor-point", [*FIT, "--trim-anchor", "--anchor-point", "nan", "85000"]),
     ("fit", "--anchor-weight", [*FIT, "--anchor-weight", "-1"]),
-    ("fit", "--vehicle", [*FIT, "--vehicle", MISSING]),
-    ("fit", "--set", [*FIT, "--set", "nosuch=1"]),
+    ("fit", "--vehicle", [*FIT, "--trim-anchor", "--vehicle", MISSING]),
+    ("fit", "--set", [*FIT, "--trim-anchor", "--set", "nosuch=1"]),
     ("fit", "--holdout", [*FIT, "--holdout", "2"]),
     ("fit", "--holdout", [*FIT, "--holdout", "nan"]),
     ("fit", "--ridge", [*FIT, "--ridge", "-1"]),
@@ -255,3 +256,5 @@ def test_bad_option_value_is_one_line(cmd, opt, argv, tmp_path, monkeypatch, cap
     lines = [ln for ln in out.err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith(f"jaxhsv {cmd}: error: "), out.err
     assert sorted(os.listdir(tmp_path)) == before
+    if cmd == "fit" and opt != "--database":  # its own option's error, not the missing file
+        assert "--database" not in lines[0], lines[0]

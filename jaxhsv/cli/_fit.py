@@ -115,12 +115,26 @@ def _trim_anchors(db, args):
 
 
 def run(args):
+    import math
+
     from ..data import load_database
     from ..fitting import fit
     from ..fitting.terms import TERM_SETS, term_set
+    from ._common import check_output_path, vehicle_from_args
 
-    if not os.path.exists(args.database):
-        raise ValueError(f"--database {args.database}: no such file")
+    # Every option is checked before the database is read (a bad value fails at once).
+    if not 0.0 <= args.holdout < 1.0:
+        raise ValueError(f"--holdout {args.holdout}: must be in [0, 1) (the held-out fraction)")
+    if not (math.isfinite(args.ridge) and args.ridge >= 0.0):
+        raise ValueError(f"--ridge {args.ridge}: must be a finite number >= 0")
+    if not (math.isfinite(args.anchor_weight) and args.anchor_weight > 0.0):
+        raise ValueError(f"--anchor-weight {args.anchor_weight}: must be a finite number > 0")
+    for pt in args.anchor_point or []:
+        if not all(math.isfinite(v) for v in pt):
+            raise ValueError(f"--anchor-point {pt[0]:g} {pt[1]:g}: must be finite numbers")
+    check_output_path("--out", args.out)
+    if args.trim_anchor:
+        vehicle_from_args(args)  # a bad --vehicle / --set is one line, before the fit
     terms, term_name = None, "paper"
     if args.terms in TERM_SETS:
         term_name = args.terms
@@ -141,6 +155,8 @@ def run(args):
     if args.set and not args.trim_anchor:
         raise ValueError("--set changes the physics model's vehicle, which fit uses only with "
                          "--trim-anchor")
+    if not os.path.exists(args.database):
+        raise ValueError(f"--database {args.database}: no such file")
     db = load_database(args.database)
     prov = {"database_path": os.path.abspath(args.database), "terms": term_name}
     anchors = None
