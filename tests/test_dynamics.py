@@ -232,6 +232,35 @@ def test_rollout_gradient_vs_fd_and_explicit_adjoint(parker_trim):
 
 
 
+@pytest.mark.parametrize("solver", [diffrax.Heun(), diffrax.Bosh3()])
+def test_scanned_runge_kutta_matches_diffeqsolve_for_other_tableaus(parker_trim, solver):
+    """The default path's own Runge-Kutta scan and reverse pass for a tableau without
+    first-same-as-last stages (Heun) and another first-same-as-last one (Bosh3): states and the
+    gradient w.r.t. an input, the initial state and a closed-over feedback gain equal
+    diffeqsolve's (an explicit adjoint) to rounding; vmap of the gradient equals the loop. A
+    wrong stage weight, stage time or transposed tableau entry moves them by far more."""
+    m, r = parker_trim
+
+    def cost(th, **kw):
+        de, da, k = th
+        fb = lambda t, x: jnp.stack([k * (x[1] - r.x[1]), 0.0 * k])
+        sol = simulate(m, r.x.at[1].add(da), 0.5, inputs=r.u + jnp.stack([de, 0.0]),
+                       feedback=fb, dt=0.01, n_save=6, solver=solver, **kw)
+        return jnp.sum(((sol.xs - r.x) / jnp.array([10.0, 0.01, 0.01, 0.01, 10.0])) ** 2)
+
+    th = jnp.array([1e-3, 2e-3, 0.5])
+    adj = dict(adjoint=diffrax.RecursiveCheckpointAdjoint(checkpoints=50))
+    (c, g) = jax.jit(jax.value_and_grad(cost))(th)
+    (c_ode, g_ode) = jax.jit(jax.value_and_grad(lambda t: cost(t, **adj)))(th)
+    # (diffeqsolve's saved states are its interpolation at the step times: rounding apart; the
+    # cost measures small deviations from the trim, which magnifies that rounding)
+    assert float(c) == pytest.approx(float(c_ode), rel=1e-9)
+    np.testing.assert_allclose(g, g_ode, rtol=1e-8)
+    ths = jnp.stack([th, th * 1.5])
+    gv = jax.jit(jax.vmap(jax.grad(cost)))(ths)
+    np.testing.assert_allclose(gv, np.stack([g, jax.grad(cost)(ths[1])]), rtol=1e-12)
+
+
 @pytest.mark.parametrize("dtype", [jnp.float64, jnp.float32])
 def test_fixed_step_rollout_takes_diffrax_steps(parker_trim, dtype):
     """The default fixed-step rollout (a lax.scan over the solver's own step) against

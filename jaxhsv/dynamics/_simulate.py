@@ -4,10 +4,13 @@ Built on diffrax. Defaults are chosen so that ``jax.vmap`` and reverse-mode diff
 cheap and reproducible: a fixed-step explicit Runge-Kutta method (Tsit5 by default) with a fixed
 step count, no adaptive step control (so every member of a vmapped batch takes the same steps).
 With fixed steps and the saved points on steps (the default) the rollout is a ``lax.scan`` over
-the diffrax solver's own step -- diffrax's numbers, without its checkpointed loop, so that
-``jax.grad`` runs no step twice (`_step_scan`); otherwise (adaptive steps, saved points between
-steps, or an ``adjoint`` passed) ``diffrax.diffeqsolve``. For ``jax.jacfwd`` through a rollout
-pass ``adjoint=diffrax.ForwardMode()``.
+steps -- diffrax's numbers, without its checkpointed loop, so that ``jax.grad`` runs no step
+twice: for an explicit Runge-Kutta solver (Tsit5 and the others with a Butcher tableau) the
+scheme written out with a reverse pass of its own that linearises the model once per stage at
+the stored stage input (`_rk_scan`), for any other solver a scan over the solver's own step
+(`_step_scan`); otherwise (adaptive steps, saved points between steps, or an ``adjoint``
+passed) ``diffrax.diffeqsolve``. For ``jax.jacfwd`` through a rollout pass
+``adjoint=diffrax.ForwardMode()``.
 
 Leaving the valid envelope is reported, never hidden: the result carries the OR of the model's
 regime flags over the saved points, a ``result`` bit set (``SimCode``) and the first saved time
@@ -245,6 +248,13 @@ def _simulate_core(model, x0, spec, feedback, t_final, n_steps, n_save, solver, 
     ts = jnp.linspace(0.0, t_final, n_save, dtype=dtype)
     term = diffrax.ODETerm(vf)
     if adjoint is None:  # fixed steps, every saved point on a step (simulate)
+        tableau = _explicit_tableau(solver)
+        if tableau is not None:  # an explicit Runge-Kutta method: `_rk_scan`
+            ys = _rk_scan(lambda t, x: _eom_kernel(model, x, control(t, x))[0], tableau, x0,
+                          t_final, n_steps)
+            every = n_steps // (n_save - 1)
+            xs = jnp.concatenate([x0[None], ys[every - 1::every]])
+            return _assess(model, ts, xs, control, envelope, jnp.zeros((), bool))
         xs, failed = _step_scan(term, solver, model, x0, t_final, n_steps, n_save)
         return _assess(model, ts, xs, control, envelope, failed)
     if adaptive:
@@ -274,6 +284,191 @@ def _on_step_grid(adaptive, n_steps, n_save, max_steps=None):
     report: ``SimCode.SOLVER_FAILED``)."""
     return ((not adaptive) and n_save >= 2 and n_steps % (n_save - 1) == 0
             and (max_steps is None or max_steps >= n_steps))
+
+
+def _explicit_tableau(solver):
+    """The Butcher tableau of an explicit diffrax Runge-Kutta solver that `_rk_scan` can take
+    over (Tsit5, Dopri5, Dopri8, Bosh3, Heun, Midpoint, Ralston, with diffrax's own ``step``),
+    else None."""
+    import diffrax  # lazy: `import jaxhsv` stays short for CLI calls that never simulate
+
+    tab = getattr(type(solver), "tableau", None)
+    if (isinstance(solver, diffrax.AbstractERK) and type(tab) is diffrax.ButcherTableau
+            and type(solver).step is diffrax.AbstractRungeKutta.step):
+        return tab
+    return None
+
+
+def _closure_convert(fn, *args):
+    """``fn`` as a function of ``(*args, *consts)`` and the traced values it closes over
+    (``consts``: every tracer among them, of any dtype, so that nothing traced stays closed
+    over when a custom derivative rule is traced later), like ``jax.closure_convert``, which
+    keeps the integer ones closed over."""
+    closed = jax.make_jaxpr(fn)(*args)
+    is_tracer = [isinstance(c, jax.core.Tracer) for c in closed.consts]
+    consts = [c for c, t in zip(closed.consts, is_tracer) if t]
+    fixed = [c for c, t in zip(closed.consts, is_tracer) if not t]
+    n_args = len(args)
+
+    def converted(*args_consts):
+        it_traced, it_fixed = iter(args_consts[n_args:]), iter(fixed)
+        all_consts = [next(it_traced) if t else next(it_fixed) for t in is_tracer]
+        return jax.core.eval_jaxpr(closed.jaxpr, all_consts, *args_consts[:n_args])[0]
+
+    return converted, consts
+
+
+def _rk_scan(field, tab, x0, t_final, n_steps):
+    """A fixed-step explicit Runge-Kutta rollout with its own reverse mode.
+
+    The forward pass is diffrax's scheme and arithmetic: a ``lax.scan`` over steps with
+    diffrax's ``ConstantStepSize`` times, and in each step a loop over the stages (the stage
+    value ``y0 + a_i . k`` as diffrax's ``tensordot`` against the zero-padded stage buffer,
+    ``k_i = dt f_i``, the first stage reused from the previous step's last, the solution the
+    last stage's value for a first-same-as-last tableau), so the states equal diffeqsolve's
+    to rounding. It keeps each stage's input state.
+
+    The reverse pass (`jax.custom_vjp`) runs the steps backwards and in each step the stages
+    backwards: one ``jax.vjp`` of the vector field at the stored stage input, then the
+    tableau's transpose into the stage and step cotangents. Reverse mode traces, lowers and
+    compiles the model's linearisation and transpose once (one stage body), and evaluates the
+    model once per stage in the backward pass. diffrax's stage loop, by contrast, is an
+    equinox checkpointed loop that re-runs every stage under ``jax.vjp`` in Python and traces
+    the model's linearisation anew for each pattern of perturbed stage inputs. Only the
+    vector field's closed-over arrays that are perturbed get cotangents (``symbolic_zeros``).
+
+    Args:
+        field: the vector field ``(t, y) -> ydot`` (closing over the model and the inputs).
+        tab: the ``diffrax.ButcherTableau`` (`_explicit_tableau`).
+
+    Returns:
+        the states after every step, shape (n_steps, n_x). (Explicit steps cannot fail.)
+    """
+    s = tab.num_stages
+    dtype = x0.dtype
+    a_np = np.zeros((s, s))
+    for i, row in enumerate(tab.a_lower):
+        a_np[i + 1, : i + 1] = row
+    c_np = np.zeros(s)
+    c_np[0] = 0.0 if tab.c1 is None else tab.c1
+    c_np[1:] = tab.c
+    fsal, ssal = bool(tab.fsal), bool(tab.ssal)
+    hi = jax.lax.Precision.HIGHEST
+    converted, consts = _closure_convert(field, jnp.zeros((), dtype), x0)
+    # (arrays are made inside the rules: the bwd rule is traced after this function returns)
+    steps = lambda: jnp.arange(1, n_steps + 1, dtype=jnp.int32)  # noqa: E731
+
+    def times(k):
+        # diffrax's ConstantStepSize times, as `_step_scan` computes them
+        t_end, dt0 = jnp.asarray(t_final, dtype), jnp.asarray(t_final / n_steps, dtype)
+        n = jnp.asarray(n_steps, jnp.int32)
+        t1 = jnp.where(k == 1, dt0, t_end * (k.astype(dtype) / n.astype(dtype)))
+        return jnp.where(k == n, t_end, t1)
+
+    def stage_time(i, t0, t1, dt):
+        c_i = jnp.asarray(c_np, dtype)[i]
+        return jnp.where(c_i == 1, t1, t0 + c_i * dt)
+
+    def forward(x0, cs, keep):
+        def step(carry, k):
+            y0, f0, t0 = carry
+            t1 = times(k)
+            dt = t1 - t0
+            first = k == 1
+            ks = jnp.zeros((s,) + y0.shape, dtype)
+            if fsal:  # stage 0 is the previous step's last, except on the first step
+                ks = ks.at[0].set(dt * jnp.where(first, 0, f0))
+            lo = jnp.where(first, 0, 1) if fsal else 0
+
+            def stage(i, val):
+                ks, _, _, yst = val
+                yi = y0 + jnp.tensordot(jnp.asarray(a_np, dtype)[i], ks, axes=1, precision=hi)
+                fi = converted(stage_time(i, t0, t1, dt), yi, *cs)
+                return ks.at[i].set(dt * fi), yi, fi, (yst.at[i].set(yi) if keep else yst)
+
+            yst = jnp.zeros((s,) + y0.shape, dtype) if keep else None
+            ks, yi, fi, yst = jax.lax.fori_loop(lo, s, stage, (ks, y0, f0, yst))
+            y1 = yi if ssal else y0 + jnp.tensordot(jnp.asarray(tab.b_sol, dtype), ks, axes=1,
+                                                    precision=hi)
+            return (y1, fi if fsal else f0, t1), (y1, yst)
+
+        init = (x0, jnp.zeros_like(x0), jnp.zeros((), dtype))
+        _, (ys, ysts) = jax.lax.scan(step, init, steps())
+        return ys, ysts
+
+    pattern = []
+
+    @jax.custom_vjp
+    def rollout(x0, cs):
+        return forward(x0, cs, False)[0]
+
+    def rollout_fwd(x0, cs):
+        x0 = x0.value
+        perturbed = tuple(c.perturbed for c in cs)
+        cs = tuple(c.value for c in cs)
+        ys, ysts = forward(x0, cs, True)
+        pattern.append(perturbed)  # static: the bwd rule is traced after this fwd rule
+        return ys, (ysts, cs)
+
+    def rollout_bwd(res, ys_bar):
+        ysts, cs = res
+        perturbed = pattern[-1]
+        if type(ys_bar) is jax.custom_derivatives.SymbolicZero:
+            ys_bar = jnp.zeros(ys_bar.shape, ys_bar.dtype)
+        idx = [j for j, p in enumerate(perturbed) if p]
+
+        def with_perturbed(pcs):
+            full = list(cs)
+            for j, v in zip(idx, pcs):
+                full[j] = v
+            return full
+
+        a = jnp.asarray(a_np, dtype)
+        zero_y = jnp.zeros(ysts.shape[2:], dtype)
+
+        def step(carry, xs):
+            y_bar, f_bar, c_bar = carry
+            k, yst, y1_bar = xs
+            t1 = times(k)
+            t0 = jnp.where(k == 1, jnp.zeros((), dtype), times(k - 1))
+            dt = t1 - t0
+            y1_bar = y_bar + y1_bar
+            if ssal:
+                k_bar, y0_bar = jnp.zeros((s,) + zero_y.shape, dtype), zero_y
+            else:
+                k_bar = jnp.asarray(tab.b_sol, dtype)[:, None] * y1_bar[None, :]
+                y0_bar = y1_bar
+            n_loop = jnp.where(k == 1, s, s - 1) if fsal else s
+
+            def stage(j, val):
+                k_bar, y0_bar, c_bar = val
+                i = s - 1 - j
+                fi_bar = dt * k_bar[i]
+                if fsal:
+                    fi_bar = fi_bar + jnp.where(i == s - 1, f_bar, 0)
+                ti = stage_time(i, t0, t1, dt)
+                pcs = [cs[j] for j in idx]
+                _, vjp = jax.vjp(lambda y, p: converted(ti, y, *with_perturbed(p)), yst[i], pcs)
+                yi_bar, p_bar = vjp(fi_bar)
+                if ssal:
+                    yi_bar = yi_bar + jnp.where(i == s - 1, y1_bar, 0)
+                k_bar = k_bar + a[i][:, None] * yi_bar[None, :]
+                c_bar = [cb + pb for cb, pb in zip(c_bar, p_bar)]
+                return k_bar, y0_bar + yi_bar, c_bar
+
+            k_bar, y0_bar, c_bar = jax.lax.fori_loop(0, n_loop, stage, (k_bar, y0_bar, c_bar))
+            f_bar = dt * k_bar[0] if fsal else f_bar
+            return (y0_bar, f_bar, c_bar), None
+
+        init = (zero_y, zero_y, [jnp.zeros_like(cs[j]) for j in idx])
+        (x0_bar, _, c_bar), _ = jax.lax.scan(step, init, (steps(), ysts, ys_bar), reverse=True)
+        cs_bar = [None] * len(cs)
+        for j, v in zip(idx, c_bar):
+            cs_bar[j] = v
+        return x0_bar, tuple(cs_bar)
+
+    rollout.defvjp(rollout_fwd, rollout_bwd, symbolic_zeros=True)
+    return rollout(x0, tuple(consts))
 
 
 def _step_scan(term, solver, model, x0, t_final, n_steps, n_save):
@@ -343,7 +538,11 @@ def _assess(model, ts, xs, control, envelope, failed):
     """Regime flags, envelope checks and first-exit time over the saved points (NaN-safe);
     ``failed``: the solver reported a failure."""
     us = jax.vmap(control)(ts, xs)
-    regimes = jax.vmap(lambda x, u: _eom_kernel(model, x, u)[1])(xs, us)
+    # The flags are integers: no derivative flows through them, and stopping the gradient
+    # keeps reverse mode from tracing a linearisation of the model for them.
+    nograd = lambda v: jax.lax.stop_gradient(v) if eqx.is_inexact_array(v) else v  # noqa: E731
+    m_ng = jax.tree_util.tree_map(nograd, model)
+    regimes = jax.vmap(lambda x, u: _eom_kernel(m_ng, x, u)[1])(nograd(xs), nograd(us))
     finite = jnp.all(jnp.isfinite(xs), axis=-1)
     V, alpha, h = xs[:, 0], xs[:, 1], xs[:, 4]
     # NaN compares False, so a NaN state fails each "inside" test and is caught below as well.
