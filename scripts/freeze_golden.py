@@ -66,7 +66,7 @@ def golden_points(model, seed=20261215):
         add(np.radians(1.0), -(np.radians(1.0) + Phi2) + s, 0.5)   # elevator faces
     # thermal choking: phi_choke at the base point from the model's own diagnostics
     f = model.forces(V0, h0, np.radians(1.0), 0.0, e0, ed0, np.radians(5.0), 0.3)
-    pc = float(f.extras["engine_phi_choke"])
+    pc = float(f.breakdown.engine.phi_choke)
     for s in (1e-7, -1e-7, 1e-4, -1e-4):
         add(np.radians(1.0), np.radians(5.0), pc * (1.0 + s))
     # elevator windward shock detachment, found by bisection in delta_e at alpha = 10 deg
@@ -105,7 +105,7 @@ def main():
     out = {f"in_{k}": v for k, v in pts.items()}
     for k in ("L", "D", "T", "M", "N", "regime"):
         out[f"f_{k}"] = np.asarray(getattr(f, k))
-    for k, v in f.extras.items():
+    for k, v in f.breakdown.as_dict().items():
         out[f"x_{k}"] = np.asarray(v)
     print(f"forces at {len(pts['V'])} points; regimes {sorted(set(out['f_regime'].tolist()))} "
           f"({time.perf_counter() - t0:.1f} s)", flush=True)

@@ -91,9 +91,9 @@ def test_forces_by_hand_at_table7():
     np.testing.assert_allclose(float(F.M), 8.36 * q * 17 * CT + q * 17 * 17 * CM, rtol=1e-12)
     np.testing.assert_allclose(float(F.N[0]), q * 17 * CN1, rtol=1e-12)
     # the printed thrust table is not self-consistent: C_T ~ -547 at the trim (docstring)
-    assert -550 < CT < -545 and float(F.extras["C_T"]) == pytest.approx(CT, rel=1e-12)
+    assert -550 < CT < -545 and float(F.breakdown.C_T) == pytest.approx(CT, rel=1e-12)
     assert int(F.regime) == 0
-    np.testing.assert_allclose(float(F.extras["Ma"]), 8.0, rtol=1e-14)
+    np.testing.assert_allclose(float(F.breakdown.Ma), 8.0, rtol=1e-14)
 
 
 def test_fit_range_flag_and_invalid_inputs():

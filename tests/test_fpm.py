@@ -86,22 +86,23 @@ def test_reduces_to_rigid_steady_inviscid(model, rigid_model, batched):
                                 (0.03, 0.12), (-0.02, -0.1)]]))
     fr = batched(rigid_model, xs)
     fa = batched(model, xs)
-    assert np.all(np.asarray(fa.extras["Fx_unsteady"]) == 0)
-    assert np.all(np.asarray(fa.extras["M_unsteady"]) == 0)
+    assert np.all(np.asarray(fa.breakdown.unsteady.Fx) == 0)
+    assert np.all(np.asarray(fa.breakdown.unsteady.M) == 0)
     for c in ("Fx", "Fz", "M"):
-        np.testing.assert_allclose(np.asarray(fa.extras[f"{c}_rigid"]),
-                                   np.asarray(fr.extras[f"{c}_rigid"]), rtol=1e-12, atol=1e-9)
-    Fx = np.asarray(fa.extras["Fx"]) - np.asarray(fa.extras["Fx_viscous"]).sum(-1)
-    Fz = np.asarray(fa.extras["Fz"]) - np.asarray(fa.extras["Fz_viscous"]).sum(-1)
+        np.testing.assert_allclose(np.asarray(getattr(fa.breakdown.rigid, c)),
+                                   np.asarray(getattr(fr.breakdown.rigid, c)), rtol=1e-12,
+                                   atol=1e-9)
+    Fx = np.asarray(fa.breakdown.Fx) - np.asarray(fa.breakdown.viscous.Fx).sum(-1)
+    Fz = np.asarray(fa.breakdown.Fz) - np.asarray(fa.breakdown.viscous.Fz).sum(-1)
     a = np.asarray(xs[:, 2])
     np.testing.assert_allclose(Fx * np.sin(a) - Fz * np.cos(a), np.asarray(fr.L), rtol=1e-12)
     np.testing.assert_allclose(-Fx * np.cos(a) - Fz * np.sin(a), np.asarray(fr.D), rtol=1e-10,
                                atol=1e-8)
     np.testing.assert_allclose(np.asarray(fa.T), np.asarray(fr.T), rtol=1e-13)
-    assert np.all(np.asarray(fr.extras["Fx_viscous"]) == 0)
+    assert np.all(np.asarray(fr.breakdown.viscous.Fx) == 0)
     # the totals are the sum of the per-surface rigid parts
-    np.testing.assert_allclose(np.asarray(fr.extras["Fx_rigid"]).sum(-1),
-                               np.asarray(fr.extras["Fx"]), rtol=1e-13)
+    np.testing.assert_allclose(np.asarray(fr.breakdown.rigid.Fx).sum(-1),
+                               np.asarray(fr.breakdown.Fx), rtol=1e-13)
 
 
 def test_single_surface_is_shock_pressure_times_length(rigid_model, batched, veh):
@@ -119,13 +120,13 @@ def test_single_surface_is_shock_pressure_times_length(rigid_model, batched, veh
     dp = float(atm.p) * (float(r["pr"]) - 1.0)
     lf = 47.0 / math.cos(6.2 * D)
     n = np.array([math.sin(6.2 * D), math.cos(6.2 * D)])
-    i = SURFACE_NAMES.index("forebody")
-    np.testing.assert_allclose(float(f.extras["Fx_rigid"][i]), -dp * lf * n[0], rtol=1e-9)
-    np.testing.assert_allclose(float(f.extras["Fz_rigid"][i]), -dp * lf * n[1], rtol=1e-9)
+    fb = f.breakdown.rigid.forebody
+    np.testing.assert_allclose(float(fb.Fx), -dp * lf * n[0], rtol=1e-9)
+    np.testing.assert_allclose(float(fb.Fz), -dp * lf * n[1], rtol=1e-9)
     # moment about the CG at the panel centroid (23.5 ft aft, L_f tan(tau)/2 down)
     x = float(veh.x_cg) - 23.5
     z = 0.5 * 47 * math.tan(6.2 * D) - float(veh.z_cg)
-    np.testing.assert_allclose(float(f.extras["M_rigid"][i]),
+    np.testing.assert_allclose(float(fb.M),
                                z * (-dp * lf * n[0]) - x * (-dp * lf * n[1]), rtol=1e-9)
 
 
@@ -215,8 +216,8 @@ def test_aftbody_mode_table_derivatives_are_the_polynomials():
 def _dense_virtual_work(veh, modes, f, n=20001):
     """Independent N_i: composite trapezoid on a dense uniform grid of every surface's load."""
     g = geometry(veh)
-    p_inf = float(f.extras["p_inf"])
-    p_s = np.asarray(f.extras["p_surface"])
+    p_inf = float(f.breakdown.freestream.p_inf)
+    p_s = np.asarray(f.breakdown.p_surface)
     zcg = float(veh.z_cg)
     N = np.zeros(3)
     for k in ("upper", "forebody", "nacelle", "aftbody"):
@@ -225,8 +226,8 @@ def _dense_virtual_work(veh, modes, f, n=20001):
         t = np.linspace(0, 1, n)
         pts = a[None] + t[:, None] * (b - a)[None]
         ell = float(sf["length"])
-        eps = float(f.extras["dtau2"] if k == "aftbody" else
-                    (0.0 if k == "nacelle" else f.extras["dtau1"]))
+        eps = float(f.breakdown.dtau2 if k == "aftbody" else
+                    (0.0 if k == "nacelle" else f.breakdown.dtau1))
         n0 = np.asarray(sf["normal"])
         nrm = np.array([n0[0] * np.cos(eps) + n0[1] * np.sin(eps),
                         -n0[0] * np.sin(eps) + n0[1] * np.cos(eps)])
@@ -243,8 +244,8 @@ def _dense_virtual_work(veh, modes, f, n=20001):
         integrand = fz[:, None] * phi + (fx * d)[:, None] * dphi
         N += np.trapezoid(integrand, dx=ell / (n - 1), axis=0)
     # elevator: resultant at the hinge
-    i = SURFACE_NAMES.index("elevator")
-    Fe = np.array([float(f.extras["Fx_rigid"][i]), float(f.extras["Fz_rigid"][i])])
+    el = f.breakdown.rigid.elevator
+    Fe = np.array([float(el.Fx), float(el.Fz)])
     xh = jnp.asarray([float(veh.x_hinge)])
     N += Fe[1] * np.asarray(modes.phi(xh))[0] + Fe[0] * (float(veh.z_hinge) - zcg) * np.asarray(
         modes.dphi(xh))[0]
@@ -271,7 +272,7 @@ def test_thrust_is_the_engine_at_the_deflected_ramp(model, batched):
     dts = np.linspace(-3.0, 3.0, 7) * D
     xs = np.stack([pack(eta=dt * Phi1 / (Phi1 @ Phi1)) for dt in dts])
     f = batched(model, jnp.asarray(xs))
-    np.testing.assert_allclose(np.asarray(f.extras["dtau1"]), dts, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(np.asarray(f.breakdown.dtau1), dts, rtol=1e-10, atol=1e-15)
     for x, dt, T in zip(xs, dts, np.asarray(f.T)):
         atm = us76(float(x[1]))
         M = float(x[0]) / float(atm.a)
@@ -290,10 +291,10 @@ def test_viscous_large_flexible_small(model, rigid_model, batched, veh):
     f_all = batched(model, jnp.asarray(xs))
     f_inv = batched(rigid_model, jnp.asarray(xs))
     D_all, D_inv = np.asarray(f_all.D), np.asarray(f_inv.D)
-    D_vis = -np.asarray(f_all.extras["Fx_viscous"]).sum(-1) * np.cos(xs[:, 2])
+    D_vis = -np.asarray(f_all.breakdown.viscous.Fx).sum(-1) * np.cos(xs[:, 2])
     assert np.all(D_vis > 0.2 * D_all)
     assert np.all(D_all > D_inv)
-    L_uns = np.asarray(f_all.extras["Fz_unsteady"]).sum(-1)
+    L_uns = np.asarray(f_all.breakdown.unsteady.Fz).sum(-1)
     assert np.all(np.abs(L_uns) < 0.05 * np.abs(np.asarray(f_all.L)))
     assert np.all(np.abs(L_uns) > 0)
 
@@ -392,7 +393,7 @@ def test_gradients_match_central_differences(model, single, jac_fun, point):
         base["delta_e"] = -base["alpha"] - dt2 - 1e-4
     x = jnp.asarray(pack(**base))
     if point == "near_choking":  # phi at 98 % of the thermal-choking equivalence ratio
-        phic = float(single(model, x).extras["engine_phi_choke"])
+        phic = float(single(model, x).breakdown.engine.phi_choke)
         assert np.isfinite(phic)
         x = x.at[11].set(0.98 * phic)
     f0 = single(model, x)

@@ -173,3 +173,24 @@ def test_golden_at_default_optimisation_level():
     assert "xla_cpu_use_fusion_emitters" not in res["flags"]
     assert res["same_regime"]
     assert res["worst"] <= RTOL, res
+
+
+def test_breakdown_attributes_are_the_golden_extras(forces):
+    """The typed breakdown holds every quantity of the golden file, under the file's names in
+    its string view, and the named accessors read the same arrays."""
+    assert set(forces.extras) == {k[2:] for k in OLD.files if k.startswith("x_")}
+    with pytest.raises(TypeError):
+        forces.extras["Fx"] = 0.0  # the view is read-only
+    bd = forces.breakdown
+    names = ("upper", "forebody", "nacelle", "aftbody", "elevator")
+    for i, s in enumerate(names):
+        for c in ("rigid", "unsteady", "viscous"):
+            one = getattr(bd.loads(c), s)
+            for k in ("Fx", "Fz", "M"):
+                assert rel_err(getattr(one, k), REFINED[f"x_{k}_{c}"][:, i]) <= 1e-8, (c, s, k)
+    total = sum(np.asarray(bd.loads(c).total.Fx) for c in ("rigid", "unsteady", "viscous"))
+    assert rel_err(total, REFINED["x_Fx"]) <= 1e-8
+    assert rel_err(bd.engine.stations.p, REFINED["x_engine_station_p"]) <= RTOL
+    assert rel_err(bd.freestream.mach, REFINED["x_mach"]) <= RTOL
+    with pytest.raises(ValueError, match="surface"):
+        bd.rigid.surface("wing")

@@ -73,3 +73,24 @@ def test_bad_parameters():
     with pytest.raises(ValueError, match="beta"):
         ParkerCOM(beta=[1.0, 2.0])
     assert float(ParkerCOM(m=310.0).mass) == 310.0
+
+
+def test_breakdown_is_a_pytree_under_jit_vmap_and_grad():
+    """The typed breakdown goes through jit, vmap and grad like the forces themselves; its
+    string view is the old names."""
+    import jax
+
+    from jaxhsv.models import ParkerBreakdown
+
+    m = ParkerCOM()
+    z = jnp.zeros(0)
+
+    def f(a, V=7702.0):
+        return m.forces(V, 85000.0, a, 0.0, z, z, 0.1, 0.5)
+
+    F = jax.jit(jax.vmap(f))(jnp.linspace(-0.02, 0.04, 4))
+    assert isinstance(F.breakdown, ParkerBreakdown) and F.breakdown.CL.shape == (4,)
+    assert set(F.extras) == {"qbar", "CL", "CD", "CM"}
+    g = jax.grad(lambda a: f(a).breakdown.CL)(0.01)
+    np.testing.assert_allclose(g, (f(0.011).breakdown.CL - f(0.009).breakdown.CL) / 0.002,
+                               rtol=1e-8)

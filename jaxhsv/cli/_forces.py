@@ -40,7 +40,8 @@ def compute(args):
     from .._results import explain, names, range_explanations
     from .._validate import check_finite, check_range
     from ..atmosphere import H_MAX_FT, H_MIN_FT, us76
-    from ..models.fpm import SURFACE_NAMES, physics_forces
+    from ..models._breakdown import ENGINE_KEYS, LOAD_CATEGORIES, STATION_KEYS, SURFACE_NAMES
+    from ..models.fpm import physics_forces
 
     check_range("--mach", args.mach, 1.0, None, lo_open=True)
     for flag, v in (("--alpha-deg", args.alpha_deg), ("--delta-e-deg", args.delta_e_deg),
@@ -58,16 +59,18 @@ def compute(args):
              "delta_e": args.delta_e_deg * units.DEG, "phi": args.phi,
              **{f"eta{i}": e for i, e in enumerate(args.eta, 1)},
              **{f"eta_dot{i}": e for i, e in enumerate(args.eta_dot, 1)}}
-    ex = f.extras
+    bd = f.breakdown
     breakdown = {}
-    for c in ("rigid", "unsteady", "viscous"):
-        breakdown[c] = {
-            s: {"Fx": float(ex[f"Fx_{c}"][i]), "Fz": float(ex[f"Fz_{c}"][i]),
-                "M": float(ex[f"M_{c}"][i])}
-            for i, s in enumerate(SURFACE_NAMES)
-        }
-    engine = {k[len("engine_"):]: np.asarray(v).tolist() for k, v in ex.items()
-              if k.startswith("engine_")}
+    for c in LOAD_CATEGORIES:
+        loads = bd.loads(c)
+        breakdown[c] = {}
+        for s in SURFACE_NAMES:
+            one = loads.surface(s)
+            breakdown[c][s] = {"Fx": float(one.Fx), "Fz": float(one.Fz), "M": float(one.M)}
+    # the JSON's engine keys (docs/cli.md): ENGINE_KEYS and station_<STATION_KEYS>, sorted
+    engine = {k: getattr(bd.engine, k) for k in ENGINE_KEYS}
+    engine.update({f"station_{k}": getattr(bd.engine.stations, k) for k in STATION_KEYS})
+    engine = {k: np.asarray(engine[k]).tolist() for k in sorted(engine)}
     return {
         **vehicle_record(args),
         "mach": args.mach, "altitude_ft": args.altitude_ft, "V_ft_s": V,
@@ -75,9 +78,9 @@ def compute(args):
         "eta": list(args.eta), "eta_dot": list(args.eta_dot),
         "L": float(f.L), "D": float(f.D), "T": float(f.T), "M": float(f.M),
         "N": np.asarray(f.N).tolist(),
-        "M_thrust": float(ex["M_thrust"]),
-        "dtau1_deg": float(ex["dtau1"]) / units.DEG, "dtau2_deg": float(ex["dtau2"]) / units.DEG,
-        "qbar_psf": float(ex["qbar"]),
+        "M_thrust": float(bd.M_thrust),
+        "dtau1_deg": float(bd.dtau1) / units.DEG, "dtau2_deg": float(bd.dtau2) / units.DEG,
+        "qbar_psf": float(bd.freestream.qbar),
         "regime": code, "regime_names": names(code), "regime_messages": explain(code, point),
         "outside_ranges": range_explanations(code, point),
         "breakdown": breakdown, "engine": engine,

@@ -109,12 +109,13 @@ def reference_quantities(model, S=None, c_ref=None, z_T=None) -> tuple[float, fl
 
 
 def _density(model, h, F):
-    """Freestream density from the model: ``model.density(h)``, else ``extras['rho']`` /
-    ``extras['qbar']``-consistent, else US76 (the atmosphere of docs/contract.md §2)."""
+    """Freestream density from the model: ``model.density(h)``, else a ``rho`` field of the
+    forces' breakdown, else US76 (the atmosphere of docs/contract.md §2)."""
     if hasattr(model, "density"):
         return model.density(h)
-    if "rho" in F.extras:
-        return F.extras["rho"]
+    rho = getattr(F.breakdown, "rho", None)
+    if rho is not None:
+        return rho
     from ..atmosphere import us76
 
     return us76(h).rho

@@ -8,10 +8,27 @@ x forward / z down, M nose-up positive, eta mass-normalised).
 """
 
 import abc
+import dataclasses
+import types
+from collections.abc import Mapping
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+
+
+class Breakdown(eqx.Module):
+    """Base of a model's typed breakdown of its forces (`Forces.breakdown`).
+
+    Subclasses are small modules of named arrays (or of further such modules). ``as_dict`` is
+    the flat, string-keyed view of the same arrays: the names the database files, the golden
+    files and the CLI's JSON use. The default names each array field by its own name; models
+    whose flat names differ override it.
+    """
+
+    def as_dict(self) -> dict:
+        """The breakdown's arrays keyed by their flat names (a new dict of the same arrays)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
 class Forces(eqx.Module):
@@ -25,7 +42,9 @@ class Forces(eqx.Module):
         N: generalised forces of the elastic modes, shape (n_modes,) [lbf*ft/ft per (ft*slug^0.5)
            -- i.e. such that eta_ddot_i = ... + N_i].
         regime: int32 bit flags of `jaxhsv._results.Regime` (0 = ok).
-        extras: optional dict of named breakdown arrays (model specific, may be empty).
+        breakdown: the model's typed breakdown, a `Breakdown` (`jaxhsv.models.FPMBreakdown`,
+            `jaxhsv.models.COMBreakdown`, `jaxhsv.models.ParkerBreakdown`), or None. Its arrays
+            have the batch shape of L in front of the shapes its docstring gives.
     """
 
     L: jax.Array
@@ -34,7 +53,14 @@ class Forces(eqx.Module):
     M: jax.Array
     N: jax.Array
     regime: jax.Array
-    extras: dict = eqx.field(default_factory=dict)
+    breakdown: Breakdown | None = None
+
+    @property
+    def extras(self) -> Mapping:
+        """Read-only string-keyed view of `breakdown` (``Breakdown.as_dict``; empty without
+        one): the flat names of the golden files and the CLI's JSON. New code reads the
+        breakdown's attributes."""
+        return types.MappingProxyType({} if self.breakdown is None else self.breakdown.as_dict())
 
 
 class AbstractModel(eqx.Module):

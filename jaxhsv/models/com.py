@@ -28,6 +28,7 @@ import os
 from collections.abc import Callable, Mapping
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -35,7 +36,29 @@ from .. import _paper, units
 from .._io import atomic_write_text as _atomic_write_text
 from .._results import Regime
 from . import _terms
-from .base import AbstractModel, Forces
+from .base import AbstractModel, Breakdown, Forces
+
+
+class COMBreakdown(Breakdown):
+    """Breakdown of a curve-fit model's forces (`CurveFitModel.forces`, paper eq. 29).
+
+    Attributes (scalars for one flight condition; NaN where the point is invalid):
+        Ma: freestream Mach number [-].
+        qbar: dynamic pressure [lbf/ft^2].
+        C_L, C_D, C_T, C_M: lift, drag, thrust and pitching-moment coefficients [-] (a force
+            the set does not fit is 0).
+        C_N1, C_N2, C_N3: generalised-force coefficients [-].
+    """
+
+    Ma: jax.Array
+    qbar: jax.Array
+    C_L: jax.Array
+    C_D: jax.Array
+    C_T: jax.Array
+    C_M: jax.Array
+    C_N1: jax.Array
+    C_N2: jax.Array
+    C_N3: jax.Array
 
 
 # Parker et al. (2007) reference quantities [parker], docs/contract.md §9. The paper gives none.
@@ -385,8 +408,8 @@ class CurveFitModel(AbstractModel):
             delta_e: elevator [rad]. phi: equivalence ratio [-].
 
         Returns:
-            ``Forces`` with L, D, T [lbf/ft], M [lbf*ft/ft], N (3,), regime, and ``extras``
-            holding ``Ma``, ``qbar`` and the seven coefficients.
+            ``Forces`` with L, D, T [lbf/ft], M [lbf*ft/ft], N (3,), regime, and ``breakdown``
+            (`COMBreakdown`: ``Ma``, ``qbar`` and the seven coefficients).
         """
         C, Ma, qbar, variables = self.coefficients(V, h, alpha, Q, eta, eta_dot, delta_e, phi)
         dtype = Ma.dtype
@@ -418,10 +441,9 @@ class CurveFitModel(AbstractModel):
         ).astype(jnp.int32)
         bad = nonfinite | atm_bad
         nan = lambda x: jnp.where(bad, jnp.nan, x)
-        extras = {"Ma": nan(Ma), "qbar": nan(qbar)}
-        extras.update({k: nan(v) for k, v in C.items()})
+        breakdown = COMBreakdown(Ma=nan(Ma), qbar=nan(qbar), **{k: nan(C[k]) for k in _terms.FORCES})
         return Forces(
-            L=nan(L), D=nan(D), T=nan(T), M=nan(M), N=nan(N), regime=regime, extras=extras
+            L=nan(L), D=nan(D), T=nan(T), M=nan(M), N=nan(N), regime=regime, breakdown=breakdown
         )
 
 

@@ -44,12 +44,16 @@ from ..aero import (
 )
 from ..gas._turn import turn_with_pair
 from ..vehicle import Vehicle, canonical, validate
+from ._breakdown import (
+    ENGINE_KEYS as ENGINE_KEYS,
+    SURFACE_NAMES as SURFACE_NAMES,
+    FPMBreakdown,
+    Freestream,
+    SurfaceLoads,
+)
 from ._surfaces import Aftbody, Elevator, FlatPanels, Surfaces, _weights, build_surfaces, resolve
 from .base import AbstractModel, Forces
 
-
-#: Surface order of the per-surface breakdown arrays in ``Forces.extras``.
-SURFACE_NAMES = ("upper", "forebody", "nacelle", "aftbody", "elevator")
 
 #: Paper Table 1 ranges (the fitted COM's domain): variable -> (lo, hi) in SI-free units
 #: (V ft/s, angles rad). Outside them a point gets the warning flag OUT_OF_TABLE1_RANGE.
@@ -58,9 +62,6 @@ TABLE1 = {
     "eta": tuple(tuple(_paper.TABLE1[f"eta{i}"][j] for i in (1, 2, 3)) for j in (0, 1)),
     "eta_dot": tuple(tuple(_paper.TABLE1[f"eta_dot{i}"][j] for i in (1, 2, 3)) for j in (0, 1)),
 }
-
-ENGINE_KEYS = ("mdot", "capture_height", "thrust", "p_e", "T_e", "M_e", "V_e", "rho_e", "A_e",
-               "delta_T0", "T0_ratio_to_choking", "phi_choke")
 
 
 def _cast(tree, dtype):
@@ -308,25 +309,17 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
     def nanify(v):
         return jnp.where(bad, jnp.nan, v) if eqx.is_inexact_array(v) else v
 
-    extras = {
-        "Fx": Fx_t, "Fz": Fz_t, "M_aero": M_aero, "M_thrust": M_thrust,
-        "dtau1": dtau1, "dtau2": dtau2, "mach": M_inf, "qbar": qbar,
-        "p_inf": p_inf, "T_inf": T_inf,
-        "p_surface": jnp.stack([st.p[0], st.p[1], st.p[2], p_e, st.p[3]]),
-        "p_elevator_upper": st.p[4],
-    }
-    for c, (a, b, m_) in arr.items():
-        extras[f"Fx_{c}"] = a
-        extras[f"Fz_{c}"] = b
-        extras[f"M_{c}"] = m_
-    for k in ENGINE_KEYS:
-        extras[f"engine_{k}"] = getattr(eng, k)
-    stn = eng.stations
-    for k in ("M", "p", "T", "p0", "T0", "rho", "V", "A"):
-        extras[f"engine_station_{k}"] = getattr(stn, k)
-    extras = jax.tree_util.tree_map(nanify, extras)
+    breakdown = FPMBreakdown(
+        Fx=Fx_t, Fz=Fz_t, M_aero=M_aero, M_thrust=M_thrust, dtau1=dtau1, dtau2=dtau2,
+        p_surface=jnp.stack([st.p[0], st.p[1], st.p[2], p_e, st.p[3]]),
+        p_elevator_upper=st.p[4],
+        freestream=Freestream(mach=M_inf, qbar=qbar, p_inf=p_inf, T_inf=T_inf),
+        **{c: SurfaceLoads(*arr[c]) for c in cats},
+        engine=eng,
+    )
+    breakdown = jax.tree_util.tree_map(nanify, breakdown)
     return Forces(L=nanify(L), D=nanify(D), T=nanify(thrust), M=nanify(M), N=nanify(N_gen),
-                  regime=regime, extras=extras)
+                  regime=regime, breakdown=breakdown)
 
 
 _core_jit = top_filter_jit(_forces_core, point=True)
@@ -410,9 +403,10 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
     Returns:
         `jaxhsv.models.base.Forces`: L, D [lbf/ft] (eq. 23), T [lbf/ft] (eq. 25), M about the CG
         incl. the thrust moment [lbf ft/ft], N (3,) generalised forces (eq. 24, virtual work of
-        all surface tractions; eta_ddot_i = ... + N_i), regime (int32 flags), extras (breakdown
-        per surface in `SURFACE_NAMES` order: Fx/Fz/M_{rigid,unsteady,viscous}; engine
-        stations; dtau1, dtau2 [rad]; mach, qbar). Invalid points are NaN.
+        all surface tractions; eta_ddot_i = ... + N_i), regime (int32 flags), breakdown
+        (`jaxhsv.models.FPMBreakdown`: rigid / unsteady / viscous `SurfaceLoads` per surface
+        in `SURFACE_NAMES` order, the engine and its stations, dtau1, dtau2 [rad], the
+        freestream). Invalid points are NaN.
 
     Raises:
         ValueError: concrete out-of-range / non-finite / wrongly shaped arguments.

@@ -19,13 +19,28 @@ The thrust coefficients beta_i are the ones Parker et al. evaluate at their trim
 (85,000 ft, 7702.0808 ft/s); away from it they are a frozen approximation [parker].
 """
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .. import units
 from .._results import Regime
 from ..atmosphere import us76
-from .base import AbstractModel, Forces
+from .base import AbstractModel, Breakdown, Forces
+
+
+class ParkerBreakdown(Breakdown):
+    """Breakdown of Parker's COM forces (`ParkerCOM.forces`).
+
+    Attributes (scalars for one flight condition):
+        qbar: dynamic pressure [lbf/ft^2].
+        CL, CD, CM: lift, drag and pitching-moment coefficients [-].
+    """
+
+    qbar: jax.Array
+    CL: jax.Array
+    CD: jax.Array
+    CM: jax.Array
 
 
 # --- exponential atmosphere [parker] (docs/contract.md §2) ----------------------------------
@@ -214,7 +229,7 @@ class ParkerCOM(AbstractModel):
         regime = jnp.where(finite, 0, int(Regime.NONFINITE_INPUT)).astype(jnp.int32)
         L, D, T, M = (jnp.where(finite, v, jnp.nan) for v in (L, D, T, M))
         return Forces(L=L, D=D, T=T, M=M, N=jnp.zeros((0,), dt), regime=regime,
-                      extras={"qbar": qbar, "CL": CL, "CD": CD, "CM": CM})
+                      breakdown=ParkerBreakdown(qbar=qbar, CL=CL, CD=CD, CM=CM))
 
 
 def _as_param(v):

@@ -87,12 +87,12 @@ def _sweep(vehicle, alphas, eta, eta_dot):
     V = MACH * float(us76(ALT_FT).a)
     a = np.asarray(alphas, float)
     f = forces_at(model, V, ALT_FT, a, 0.0, eta, eta_dot, DELTA_E_DEG * DEG, PHI)
-    ex = f.extras
+    rigid, unsteady = f.breakdown.rigid, f.breakdown.unsteady
     ca, sa = np.cos(a), np.sin(a)
-    fx = np.sum(ex["Fx_rigid"], axis=-1) + np.sum(ex["Fx_unsteady"], axis=-1)
-    fz = np.sum(ex["Fz_rigid"], axis=-1) + np.sum(ex["Fz_unsteady"], axis=-1)
+    fx = np.sum(rigid.Fx, axis=-1) + np.sum(unsteady.Fx, axis=-1)
+    fz = np.sum(rigid.Fz, axis=-1) + np.sum(unsteady.Fz, axis=-1)
     # steady-inviscid ("rigid") drag of each surface (SURFACE_NAMES), to explain the drag
-    Ds = -ex["Fx_rigid"] * ca[:, None] - ex["Fz_rigid"] * sa[:, None]
+    Ds = -rigid.Fx * ca[:, None] - rigid.Fz * sa[:, None]
     return {
         "viscous": {"L": f.L, "D": f.D, "regime": f.regime},
         "inviscid": {"L": fx * sa - fz * ca, "D": -fx * ca - fz * sa, "regime": f.regime},
@@ -273,7 +273,7 @@ def figure6_data(vehicle, dtau1_deg=None):
     V = MACH * float(us76(ALT_FT).a)
     f = forces_at(model, V, ALT_FT, _paper.TABLE7["alpha_deg"] * DEG, 0.0, etas, np.zeros(3),
                   DELTA_E_DEG * DEG, PHI)
-    T, mdot, dt2, reg = f.T, f.extras["engine_mdot"], f.extras["dtau2"], f.regime
+    T, mdot, dt2, reg = f.T, f.breakdown.engine.mdot, f.breakdown.dtau2, f.regime
     return {
         "dtau1_deg": d,
         "dtau2_deg": np.asarray(dt2) / DEG,
