@@ -442,7 +442,7 @@ def linearize_envelope_chunked(
         partial_dir: the chunk folder (``OUT.partial``; on a file system every process sees).
         resume: keep valid chunks of an interrupted run.
         chunk_altitudes: altitude columns per chunk (default ``default_chunk_altitudes``).
-        group: a ``jaxhsv._distributed.ProcessGroup`` (default: this process alone); process
+        group: a ``jaxhsv.runtime.ProcessGroup`` (default: this process alone); process
             I computes chunks k with k % N == I.
         fingerprint_extra: JSON-able options to include in the fingerprint (CLI options).
 
@@ -451,12 +451,11 @@ def linearize_envelope_chunked(
 
     Raises:
         ValueError: bad grid, ``chunk_altitudes`` < 1, or ``resume`` against another job.
-        jaxhsv._distributed.DistributedError: another process failed, died or hung.
+        jaxhsv.runtime.DistributedError: another process failed, died or hung.
     """
-    from .. import _distributed as dist
     from ..data import io as dio
+    from ..runtime import ChunkJob
 
-    group = dist.ProcessGroup() if group is None else group
     ms = _check_axis("mach", mach, 1.0, None, True)
     hs = _check_axis("altitude", altitude, -16404.0, 282152.0, False, unit="ft")
     k = default_chunk_altitudes(ms.size, hs.size) if chunk_altitudes is None else chunk_altitudes
@@ -483,68 +482,41 @@ def linearize_envelope_chunked(
         "n_chunks": len(chunks),
     }
     pdir = os.fspath(partial_dir)
-    mpath = os.path.join(pdir, "manifest.json")
-    if group.is_main:
-        if resume and os.path.exists(mpath):
-            with open(mpath) as f:
-                old = json.load(f)
-            _check_envelope_resume(old, manifest, pdir)
-            dist.clean_partial(
-                pdir, keep=["manifest.json"] + [f"chunk_{i:06d}.npz" for i in range(len(chunks))]
-            )
-        else:
-            dist.clean_partial(pdir)
-            os.makedirs(pdir, exist_ok=True)
-            dio.atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
-    run_id = dist.new_run_id(group)
-    if not group.is_main:
-        with open(mpath) as f:  # the same job on every process, or none
-            _check_envelope_resume(json.load(f), manifest, pdir)
+    job = ChunkJob(pdir, manifest, len(chunks), resume=resume, group=group, command="envelope",
+                   check_resume=lambda old, new: _check_envelope_resume(old, new, pdir))
+    job.plan()
 
-    def path(i):
-        return os.path.join(pdir, f"chunk_{i:06d}.npz")
-
-    def valid(i, a, b):
+    def valid(i):
+        a, b = chunks[i]
         try:
-            hdr = read_envelope_header(path(i))
+            hdr = read_envelope_header(job.chunk_path(i))
             if hdr.get("provenance", {}).get("fingerprint") != fp or hdr["grid"] != [
                 ms.size,
                 b - a,
             ]:
                 return None
-            return load_envelope(path(i))
+            return load_envelope(job.chunk_path(i))
         except (OSError, ValueError, KeyError):
             return None  # missing, truncated or corrupted: recompute
 
-    with dist.Marker(pdir, group, run_id, "envelope") as marker:
-        for i, (a, b) in enumerate(chunks):
-            if not group.owns(i) or (resume and valid(i, a, b) is not None):
-                continue
-            cols = hs[a:b]
-            if cols.size < k:  # pad: one compiled shape for every chunk
-                cols = np.concatenate([cols, np.full(k - cols.size, cols[-1])])
-            env = _take_columns(linearize_envelope(model, ms, cols, **kwargs), b - a)
-            save_envelope(
-                path(i), env, {"fingerprint": fp, "chunk": i, "columns": [a, b]}, created=""
-            )
-            marker.stats = {"computed": marker.stats.get("computed", 0) + 1}
-        # Leave jax.distributed before the marker says done: once it does, process 0 may
-        # finish and take the coordination service with it.
-        group.disconnect()
-    if not group.is_main:
+    count = {"computed": 0}
+
+    def compute(i):
+        a, b = chunks[i]
+        cols = hs[a:b]
+        if cols.size < k:  # pad: one compiled shape for every chunk
+            cols = np.concatenate([cols, np.full(k - cols.size, cols[-1])])
+        env = _take_columns(linearize_envelope(model, ms, cols, **kwargs), b - a)
+        save_envelope(
+            job.chunk_path(i), env, {"fingerprint": fp, "chunk": i, "columns": [a, b]},
+            created="",
+        )
+        count["computed"] += 1
+
+    job.run(compute, reuse=lambda i: valid(i) is not None, stats=lambda: dict(count))
+    if job.gather() is None:
         return None
-    if group.distributed:
-        dist.wait_for_all(pdir, group, run_id)
-    parts = []
-    for i, (a, b) in enumerate(chunks):
-        env = valid(i, a, b)
-        if env is None:
-            raise ValueError(
-                f"{path(i)}: chunk {i} is missing or corrupted after the run; "
-                "rerun with --resume to recompute it"
-            )
-        parts.append(env)
-    return dataclasses.replace(concat_altitudes(parts), machs=ms, altitudes=hs)
+    return dataclasses.replace(concat_altitudes(job.collect(valid)), machs=ms, altitudes=hs)
 
 
 def _check_envelope_resume(old, new, where):

@@ -62,7 +62,7 @@ def add_parser(subparsers):
     p.add_argument("--float32", action="store_true", help="compute in float32")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
-    from .._distributed import add_arguments
+    from ._distargs import add_arguments
 
     add_arguments(p)
     p.set_defaults(func=run)
@@ -103,21 +103,18 @@ def _model(args):
 
 
 def run(args):
-    from .. import _distributed as dist
+    from ._distargs import check_arguments, run_reporting_failures
 
-    dist.check_arguments(args)
-    try:
-        return _run(args, dist)
-    except dist.DistributedError as exc:  # a process died/hung/failed: one line, exit 1
-        print(f"jaxhsv database: error: {exc}", file=sys.stderr)
-        return 1
+    check_arguments(args)
+    return run_reporting_failures("database", _run, args)
 
 
-def _run(args, dist):
+def _run(args):
     import numpy as np
 
     from ..data import Design, generate_to_file, table1
     from ..data.generate import _chunk_bounds, partial_dir
+    from ._distargs import group_from_arguments, launch_from_arguments
 
     if args.samples is not None and args.samples < 1:
         raise ValueError(f"--samples={args.samples} must be >= 1")
@@ -150,19 +147,9 @@ def _run(args, dist):
         model = _model(args)
         del model  # built here only to check the model options before any process starts
         _check_out(args.out)
-        argv = dist.strip_option(args.argv, "--local-processes")
-        if "--quiet" not in argv:
-            argv = [*argv, "--quiet"]  # the launcher shows the progress
         n_chunks = len(_chunk_bounds(design.size(args.samples), args.chunk_size))
-        return dist.launch_local(
-            "database",
-            argv,
-            args.local_processes,
-            pdir=partial_dir(args.out),
-            progress=dist.chunk_progress(partial_dir(args.out), n_chunks, quiet=args.quiet),
-            quiet=args.quiet,
-        )
-    group = dist.group_from_arguments(args)  # before any JAX computation
+        return launch_from_arguments("database", args, partial_dir(args.out), n_chunks)
+    group = group_from_arguments(args)  # before any JAX computation
     model = _model(args)
     rep = generate_to_file(
         model,

@@ -84,7 +84,7 @@ def add_parser(subparsers):
         "small is one chunk)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress line (--local-processes)")
-    from .._distributed import add_arguments
+    from ._distargs import add_arguments
 
     add_arguments(p)
     p.set_defaults(func=run)
@@ -108,22 +108,17 @@ def _axis(flag, lo, hi, n, vmin, vmin_open, vmax, unit=""):
 
 
 def run(args):
-    import sys
+    from ._distargs import run_reporting_failures
 
-    from .. import _distributed as dist
-
-    try:
-        return _run(args, dist)
-    except dist.DistributedError as exc:  # a process died/hung/failed: one line, exit 1
-        print(f"jaxhsv envelope: error: {exc}", file=sys.stderr)
-        return 1
+    return run_reporting_failures("envelope", _run, args)
 
 
-def _run(args, dist):
+def _run(args):
     import shutil
 
     from ..analysis import linearize_envelope_chunked, save_envelope, save_envelope_mat
     from ..analysis._envelope import default_chunk_altitudes, envelope_chunks, envelope_provenance
+    from ._distargs import check_arguments, group_from_arguments, launch_from_arguments
 
     machs = _axis("--mach", *args.mach, args.grid[0], 1.0, True, None)
     alts = _axis(
@@ -138,7 +133,7 @@ def _run(args, dist):
     paths = [p for p in (args.out, args.mat, args.plot) if p]
     if len(set(map(os.path.abspath, paths))) != len(paths):
         raise ValueError("--out, --mat and --plot must be different files")
-    dist.check_arguments(args)
+    check_arguments(args)
     if args.chunk_altitudes is not None and args.chunk_altitudes < 1:
         raise ValueError(f"--chunk-altitudes={args.chunk_altitudes} must be >= 1")
     k = (
@@ -150,19 +145,8 @@ def _run(args, dist):
     if args.local_processes is not None:
         model = model_from_args(args, coeffs=args.coeffs)
         del model  # built here only to check the model options before any process starts
-        argv = dist.strip_option(args.argv, "--local-processes")
-        if "--quiet" not in argv:
-            argv = [*argv, "--quiet"]  # the launcher shows the progress
-        n_chunks = len(envelope_chunks(alts.size, k))
-        return dist.launch_local(
-            "envelope",
-            argv,
-            args.local_processes,
-            pdir=pdir,
-            progress=dist.chunk_progress(pdir, n_chunks, quiet=args.quiet),
-            quiet=args.quiet,
-        )
-    group = dist.group_from_arguments(args)  # before any JAX computation
+        return launch_from_arguments("envelope", args, pdir, len(envelope_chunks(alts.size, k)))
+    group = group_from_arguments(args)  # before any JAX computation
     model = model_from_args(args, coeffs=args.coeffs)
 
     options = {

@@ -16,7 +16,7 @@ Per-sample computations are independent, so the result does not depend on the nu
 (tested bit for bit with 4 forced host devices, including a chunk size that is not a multiple of
 the device count).
 
-Several processes or hosts (``group=``, ``jaxhsv._distributed``): process I of N computes the
+Several processes or hosts (``group=``, ``jaxhsv.runtime``): process I of N computes the
 chunks k with k % N == I on its local devices and writes them to the shared ``OUT.partial``;
 process 0 assembles the one file when every process has finished. The chunks, and so the file,
 are the same whatever the number of processes (tested).
@@ -30,11 +30,9 @@ Per-sample outputs: the inputs (``V, Ma, h, alpha, Q, delta_e, phi, eta1..3, eta
 from __future__ import annotations
 
 import dataclasses
-import glob
 import json
 import math
 import os
-import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -486,7 +484,7 @@ def generate_to_file(
         callback: called as ``callback(chunk_index, n_chunks)`` after each computed chunk is
             safely on disk (for monitoring; raising in it interrupts the run cleanly).
         keep_partial: keep the sidecar folder after success.
-        group: a ``jaxhsv._distributed.ProcessGroup`` to share the chunks between processes
+        group: a ``jaxhsv.runtime.ProcessGroup`` to share the chunks between processes
             (every process calls this with the same arguments; ``OUT.partial`` on a file
             system they all see); default: this process alone.
 
@@ -496,11 +494,10 @@ def generate_to_file(
 
     Raises:
         ValueError: bad arguments, or ``resume`` against a different design/model/size.
-        jaxhsv._distributed.DistributedError: another process failed, died or hung.
+        jaxhsv.runtime.DistributedError: another process failed, died or hung.
     """
-    from .. import _distributed as dist
+    from ..runtime import ChunkJob
 
-    group = dist.ProcessGroup() if group is None else group
     out = os.fspath(out)
     N, dt, (S, c, zT), runner = _setup(model, design, n, chunk_size, dtype, S, c_ref, z_T)
     prov = provenance(model, design, N, dt, S, c, zT)
@@ -517,121 +514,87 @@ def generate_to_file(
         "model_class": prov["model_class"],
     }
     pdir = partial_dir(out)
-    mpath = os.path.join(pdir, "manifest.json")
-    plan = None
-    if group.is_main:
-        plan = "run"
-        if resume and os.path.exists(mpath):
-            with open(mpath) as f:
-                old = json.load(f)
-            _check_resume(old, manifest, out)
-        elif resume and not os.path.exists(pdir) and os.path.exists(out):
-            hdr = dio.read_header(out)
-            if dio.fingerprint(hdr.get("provenance", {})) != manifest["fingerprint"]:
-                raise ValueError(
-                    f"refusing to resume: {out} exists and was made with a different "
-                    "design/model; remove it or choose another --out"
-                )
-            plan = "finished"
-        else:
-            dist.clean_partial(pdir)
-            os.makedirs(pdir, exist_ok=True)
-            dio.atomic_write_text(mpath, json.dumps(manifest, indent=1, sort_keys=True))
-        if plan == "run":
-            dist.clean_partial(
-                pdir,
-                keep=("manifest.json",)
-                + tuple(os.path.basename(f) for f in glob.glob(os.path.join(pdir, "chunk_*.npz"))),
+    job = ChunkJob(pdir, manifest, len(bounds), resume=resume, group=group, command="database",
+                   check_resume=lambda old, new: _check_resume(old, new, out))
+    group = job.group
+
+    def finished():  # resumed after success: the same job's file is there
+        if not os.path.exists(out):
+            return False
+        if dio.fingerprint(dio.read_header(out).get("provenance", {})) != manifest["fingerprint"]:
+            raise ValueError(
+                f"refusing to resume: {out} exists and was made with a different "
+                "design/model; remove it or choose another --out"
             )
-    run_id = dist.new_run_id(group)
-    plan = group.broadcast(f"{run_id}/plan", plan)
-    if plan == "finished":
-        group.disconnect()
+        return True
+
+    if not job.plan(finished):
         return GenerationReport(
             out if group.is_main else None, N, -1, 0, 0, 0, 0.0, 0.0, 0.0, len(runner.devices)
         )
-    if not group.is_main:
-        with open(mpath) as f:  # the same job on every process, or none
-            _check_resume(json.load(f), manifest, out)
 
     # The bar counts this process's share (process 0's only, under several processes).
     share = sum(b - a for i, (a, b) in enumerate(bounds) if group.owns(i))
     bar = _Progress(share, quiet=not (progress and group.is_main))
-    n_skip = n_comp = n_bad = n_comp_samples = 0
+    count = {"computed": 0, "skipped": 0, "n_invalid": 0, "samples_computed": 0, "done": 0}
     t0 = time.perf_counter()
-    done = 0
 
     def stats():  # this process's counts, for its marker file (read by process 0)
-        return {
-            "computed": n_comp,
-            "skipped": n_skip,
-            "n_invalid": n_bad,
-            "samples_computed": n_comp_samples,
-            "n_devices": len(runner.devices),
-        }
+        return {**{k: count[k] for k in ("computed", "skipped", "n_invalid",
+                                         "samples_computed")},
+                "n_devices": len(runner.devices)}
 
-    with dist.Marker(pdir, group, run_id, "database") as marker:
-        for i, (start, stop) in enumerate(bounds):
-            if not group.owns(i):
-                continue
-            cpath = os.path.join(pdir, f"chunk_{i:06d}.npz")
-            if resume and os.path.exists(cpath):
-                try:
-                    db = dio.load_database(cpath)
-                    if (
-                        db.n_samples == stop - start
-                        and db.provenance.get("fingerprint") == manifest["fingerprint"]
-                    ):
-                        n_skip += 1
-                        n_bad += _n_invalid(db.arrays)
-                        done += stop - start
-                        bar.update(done, 0)
-                        continue
-                except dio.DatabaseError:
-                    pass  # corrupted or truncated chunk: recompute it
-            arrs = runner(design.points(N, start, stop))
-            n_bad += _n_invalid(arrs)
-            dio.save_database(
-                cpath,
-                {k: arrs[k] for k in fields},
-                provenance={"fingerprint": manifest["fingerprint"], "chunk": i, "start": start},
-                created="",
-            )
-            n_comp += 1
-            n_comp_samples += stop - start
-            done += stop - start
-            bar.update(done, stop - start)
-            marker.stats = stats()
-            if callback is not None:
-                callback(i, len(bounds))
-        marker.stats = stats()
-        # Leave jax.distributed before the marker says done: once it does, process 0 may
-        # finish and take the coordination service with it.
-        group.disconnect()
-    if not group.is_main:
-        run_s = time.perf_counter() - t0 - runner.compile_s
+    def reuse(i):  # a valid chunk of this job on disk (a corrupted one is recomputed)
+        start, stop = bounds[i]
+        if not os.path.exists(job.chunk_path(i)):
+            return False
+        try:
+            db = dio.load_database(job.chunk_path(i))
+        except dio.DatabaseError:
+            return False
+        if (db.n_samples != stop - start
+                or db.provenance.get("fingerprint") != manifest["fingerprint"]):
+            return False
+        count["skipped"] += 1
+        count["n_invalid"] += _n_invalid(db.arrays)
+        count["done"] += stop - start
+        bar.update(count["done"], 0)
+        return True
+
+    def compute(i):
+        start, stop = bounds[i]
+        arrs = runner(design.points(N, start, stop))
+        count["n_invalid"] += _n_invalid(arrs)
+        dio.save_database(
+            job.chunk_path(i),
+            {k: arrs[k] for k in fields},
+            provenance={"fingerprint": manifest["fingerprint"], "chunk": i, "start": start},
+            created="",
+        )
+        count["computed"] += 1
+        count["samples_computed"] += stop - start
+        count["done"] += stop - start
+        bar.update(count["done"], stop - start)
+        if callback is not None:
+            callback(i, len(bounds))
+
+    job.run(compute, reuse=reuse, stats=stats)
+    totals = job.gather()
+    run_s = time.perf_counter() - t0 - runner.compile_s
+    if totals is None:  # not process 0: its own share
+        st = stats()
         return GenerationReport(
-            None,
-            N,
-            n_bad,
-            len(bounds),
-            n_comp,
-            n_skip,
-            runner.compile_s,
-            run_s,
-            n_comp_samples / run_s if run_s > 0 else float("nan"),
-            len(runner.devices),
+            None, N, st["n_invalid"], len(bounds), st["computed"], st["skipped"],
+            runner.compile_s, run_s,
+            st["samples_computed"] / run_s if run_s > 0 else float("nan"), len(runner.devices),
         )
-    n_dev = len(runner.devices)
-    if group.distributed:
-        stats = [m["stats"] for m in dist.wait_for_all(pdir, group, run_id)]
-        n_comp, n_skip, n_bad, n_comp_samples, n_dev = (
-            sum(st[k] for st in stats)
-            for k in ("computed", "skipped", "n_invalid", "samples_computed", "n_devices")
-        )
-    _assemble(out, pdir, bounds, fields, N, prov)
+    n_comp, n_skip, n_bad, n_comp_samples, n_dev = (
+        sum(st[k] for st in totals)
+        for k in ("computed", "skipped", "n_invalid", "samples_computed", "n_devices")
+    )
+    _assemble(out, job.chunk_paths(), fields, N, prov)
     if not keep_partial:
-        shutil.rmtree(pdir, ignore_errors=True)
+        job.remove()
     run_s = time.perf_counter() - t0 - runner.compile_s
     return GenerationReport(
         path=out,
@@ -663,9 +626,8 @@ def _check_resume(old: dict, new: dict, out):
             )
 
 
-def _assemble(out, pdir, bounds, fields, N, prov):
+def _assemble(out, paths, fields, N, prov):
     """Stream the chunk files into the final database (memory: one chunk of one field)."""
-    paths = [os.path.join(pdir, f"chunk_{i:06d}.npz") for i in range(len(bounds))]
     headers = [dio.read_header(p) for p in paths]
     meta = {}
 
