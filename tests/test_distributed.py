@@ -315,6 +315,45 @@ def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
     assert not out.exists()
 
 
+def test_dead_process_0_ends_the_worker_with_one_line(tmp_path):
+    # Processes started by hand: when process 0 dies, jax aborts the worker with a C++ stack
+    # trace of its own; the worker's stderr filter turns that into one line (and the launcher
+    # of --local-processes passes it on in its own line).
+    out = tmp_path / "db.npz"
+    port = dist.free_port()
+    args = [*DB, "--samples", "10000000", "--chunk-size", "1024", "--out", str(out),
+            "--coordinator", f"127.0.0.1:{port}", "--num-processes", "2",
+            "--heartbeat-timeout", "3"]
+    env = dict(os.environ, JAX_COORDINATOR_BIND_ADDRESS=f"127.0.0.1:{port}")
+    worker = subprocess.Popen([sys.executable, "-m", "jaxhsv", *args, "--process-id", "1"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                              env=env)
+    main = subprocess.Popen([sys.executable, "-m", "jaxhsv", *args, "--process-id", "0"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    try:
+        pdir = str(out) + ".partial"
+        t_end = time.monotonic() + 300
+        while time.monotonic() < t_end and worker.poll() is None:
+            if os.path.exists(dist.marker_path(pdir, 1)):  # the worker is in its chunk loop
+                break
+            time.sleep(0.005)
+        main.kill()
+        t0 = time.monotonic()
+        _, err = worker.communicate(timeout=BOUND_S)
+        dt = time.monotonic() - t0
+    finally:
+        for p in (main, worker):
+            p.kill()
+            p.wait()
+    assert worker.returncode != 0
+    assert "Check failure" not in err and "@ 0x" not in err, err
+    line = _one_error_line(err, "database")
+    assert "process 1: lost the coordination service of process 0" in line, line
+    assert pdir in line and "--resume" in line
+    assert dt < 3.0 + 17.0  # within the heartbeat timeout (loose for a loaded CI machine)
+    print(f"kill process 0 -> worker exit: {dt:.2f} s; {line}")  # for the notes (pytest -s)
+
+
 # --- slow: envelope kill/resume, and the physics model under two processes -------------------
 
 

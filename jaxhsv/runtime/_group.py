@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 
 
 DEFAULT_HEARTBEAT_TIMEOUT_S = 60.0  # ours: > the longest stall seen (an FPM compile, ~20 s)
@@ -147,16 +148,13 @@ def initialize(
 
     # A dead worker must not take process 0 down with it (module docstring).
     jax.config.update("jax_enable_recoverability", True)
+    # jax aborts a worker whose coordinator (process 0) died, with a C++ stack trace: filter
+    # the worker's stderr so that this ends it with one line.
+    if process_id is not None and int(process_id) != 0 and not _FILTERED[0]:
+        _filter_stderr(int(process_id))
+        _FILTERED[0] = True
     try:
-        if auto:
-            jax.distributed.initialize(initialization_timeout=int(timeout_s))
-        else:
-            jax.distributed.initialize(
-                coordinator,
-                int(num_processes),
-                int(process_id),
-                initialization_timeout=int(timeout_s),
-            )
+        _initialize(jax, auto, coordinator, num_processes, process_id, timeout_s)
     except ValueError as exc:  # jax: nothing detected / bad values
         raise ValueError(f"jax.distributed.initialize: {_first_line(exc)}") from exc
     except Exception as exc:  # XlaRuntimeError: deadline exceeded, connection refused
@@ -165,3 +163,86 @@ def initialize(
             "and that every process was started"
         ) from exc
     return ProcessGroup(jax.process_index(), jax.process_count(), heartbeat_timeout, timeout_s)
+
+
+def _initialize(jax, auto, coordinator, num_processes, process_id, timeout_s):
+    if auto:
+        jax.distributed.initialize(initialization_timeout=int(timeout_s))
+    else:
+        jax.distributed.initialize(
+            coordinator, int(num_processes), int(process_id),
+            initialization_timeout=int(timeout_s),
+        )
+
+
+# The filter between a worker's stderr (fd 2: Python's and the C++ runtime's) and the real
+# one. It passes every line on at once, except glog-style lines ("E1224 13:21:02.01 ..."), held
+# (with their continuation lines) until a line of another kind shows they were a passing
+# warning. When the worker ends after
+# jax's fatal error of a lost coordination service (its check-failure stack trace and abort),
+# the held lines and the trace are replaced by one line naming the sub-command and the chunk
+# folder, which the worker announces on a line of its own (`announce_job`).
+_FILTER = r"""
+import re, sys
+out = sys.stderr.buffer
+cmd, proc, pdir = "jaxhsv", sys.argv[1], None
+glog = re.compile(rb"^[EFWI]\d{4} \d\d:\d\d:\d\d")
+held, fatal = [], False
+for line in sys.stdin.buffer:
+    if line.startswith(b"\0jaxhsv-job="):
+        c, _, pdir = line[len(b"\0jaxhsv-job="):].rstrip(b"\n").decode(errors="replace").partition("\t")
+        cmd = "jaxhsv " + c
+        continue
+    if fatal:
+        continue
+    if (b"detected fatal errors" in line or b"Check failure stack trace" in line
+            or b"Failed to send RPC to coordination service" in line):
+        fatal = True
+        continue
+    if glog.match(line) or (held and (line[:1] in b" \t:*@" or line.startswith(b"Additional"))):
+        held.append(line)  # a glog line, or a continuation line of one
+        continue
+    out.write(b"".join(held) + line)
+    held = []
+    out.flush()
+if fatal:
+    kept = (f"the finished chunks are kept in {pdir}: rerun with --resume to compute the rest"
+            if pdir else "rerun the command")
+    out.write((f"{cmd}: error: process {proc}: lost the coordination service of process 0, "
+               f"which died or cannot be reached; {kept}\n").encode())
+else:
+    out.write(b"".join(held))
+out.flush()
+"""
+
+
+def _filter_stderr(process_id: int) -> None:
+    """Route this worker's fd 2 through `_FILTER` (above), so that a dead process 0 ends it
+    with one line instead of jax's C++ stack trace. Best effort: on any failure stderr stays as
+    it is."""
+    import subprocess
+    import sys
+
+    try:
+        sys.stderr.flush()
+        f = subprocess.Popen(
+            [sys.executable, "-c", _FILTER, str(process_id)],
+            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, start_new_session=True,
+        )
+        os.dup2(f.stdin.fileno(), 2)
+        f.stdin.close()
+    except OSError:
+        return
+
+
+def announce_job(command: str, pdir) -> None:
+    """Tell this worker's stderr filter (if any) the sub-command and the chunk folder, for its
+    one-line message."""
+    import sys
+
+    if _FILTERED[0]:
+        sys.stderr.flush()
+        os.write(2, b"\0jaxhsv-job=" + f"{command}\t{os.fspath(pdir)}".encode() + b"\n")
+
+
+_FILTERED = [False]

@@ -20,6 +20,7 @@ import time
 import uuid
 
 from .._io import atomic_write_text
+from . import _group
 from ._group import DistributedError, ProcessGroup, _first_line
 
 
@@ -71,12 +72,16 @@ class Marker:
         # ends the run after heartbeat_timeout, not after process 0's whole share: the main
         # thread may be inside XLA, so the watchdog ends the process itself (os._exit; the
         # finished chunks stay for --resume).
-        watch = _Watch(self.pdir, self.group, self.run_id) if self.group.is_main else None
+        # The other processes watch process 0 the same way (a hung process 0; a dead one is
+        # also reported by the coordination service, `_group._coordination_error`).
+        g = self.group
+        watch = _Watch(self.pdir, g, self.run_id)
+        skip = (0,) if g.is_main else tuple(p for p in range(g.num_processes) if p != 0)
         while not self._stop.wait(HEARTBEAT_INTERVAL_S):
             self._write("running")
             if watch is not None:
                 try:
-                    watch.check(skip=(0,))
+                    watch.check(skip=skip)
                 except DistributedError as exc:
                     if self._stop.is_set():
                         return  # the main thread is done; wait_for_all reports it
@@ -84,6 +89,7 @@ class Marker:
                     os._exit(1)
 
     def __enter__(self):
+        _group.announce_job(self.command, self.pdir)
         if self.group.distributed:
             self._write("running")
             self._thread = threading.Thread(target=self._loop, daemon=True, name="jaxhsv-heartbeat")
