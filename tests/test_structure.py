@@ -568,3 +568,59 @@ def test_calibration_script_reproduces_frequencies(tmp_path):
     with open(out) as f:
         data = json.load(f)
     np.testing.assert_allclose(data["achieved"]["omega"], OMEGA_PAPER, rtol=1e-8)
+
+
+_MANY_BEAMS = r"""
+import sys
+import equinox as eqx, jax, jax.numpy as jnp, numpy as np
+jax.config.update("jax_enable_x64", True)
+from jaxhsv.structure import modes, modes_batched
+from jaxhsv.analysis._sweep import lapack_calls_ordered
+from jaxhsv.vehicle import calibrated_vehicle
+
+beam = calibrated_vehicle().beam
+n = int(sys.argv[1])
+scale = jnp.asarray(np.random.default_rng(0).uniform(0.8, 1.2, n))
+beams = jax.tree_util.tree_map(
+    lambda a: scale.reshape((n,) + (1,) * a.ndim) * a if eqx.is_inexact_array(a) else a, beam)
+f = jax.jit(jax.vmap(lambda b: modes(b, 3).omega))
+n_calls, ordered = lapack_calls_ordered(f.lower(beams).compile().as_text())
+assert n_calls >= 3 and ordered, (n_calls, ordered)
+for _ in range(5):
+    om = np.asarray(f(beams))
+g = jax.jit(jax.grad(lambda bs: modes_batched(bs, 3).omega.sum()))
+small = jax.tree_util.tree_map(lambda a: a[:32] if eqx.is_array(a) else a, beams)
+assert lapack_calls_ordered(g.lower(small).compile().as_text())[0] == 0
+jax.block_until_ready(g(small))
+np.testing.assert_allclose(np.asarray(modes_batched(small, 3).omega), om[:32], rtol=1e-12)
+print("ok", n_calls)
+"""
+
+
+def test_vmapped_modes_make_one_chain_of_lapack_calls():
+    """The guard itself, fast: the batched LAPACK calls of jax.vmap(modes) are ordered by data
+    dependencies (the 2 x 2 rigid solve is written out), so no two run at once."""
+    from jaxhsv.analysis._sweep import lapack_calls_ordered
+    from jaxhsv.vehicle import calibrated_vehicle
+
+    beam = calibrated_vehicle().beam
+    beams = jax.tree_util.tree_map(
+        lambda a: jnp.stack([a, 1.1 * a]) if eqx.is_inexact_array(a) else a, beam)
+    f = jax.jit(jax.vmap(lambda b: modes(b, 3).omega))
+    n_calls, ordered = lapack_calls_ordered(f.lower(beams).compile().as_text())
+    assert n_calls >= 3 and ordered
+    np.testing.assert_allclose(np.asarray(f(beams))[0], np.asarray(modes(beam, 3).omega),
+                               rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_many_beams_cannot_deadlock_the_lapack_pool():
+    """jax.vmap(modes) makes one chain of batched LAPACK calls (no two can hold jaxlib 0.10's
+    CPU pool at once) and modes_batched's gradient none; run with a pool of 2 workers, the
+    size at which two independent batched calls deadlock (scripts/repro_lapack_deadlock.py),
+    under a timeout."""
+    env = dict(os.environ, PJRT_NPROC="2", JAX_ENABLE_X64="1")
+    r = subprocess.run(["timeout", "240", sys.executable, "-c", _MANY_BEAMS, "4096"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.startswith("ok")

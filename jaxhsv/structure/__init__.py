@@ -21,7 +21,12 @@ from ._beam import (
     stiffness_distribution as stiffness_distribution,
     total_mass as total_mass,
 )
-from ._modes import Modes as Modes, beam_matrices as beam_matrices, modes as modes
+from ._modes import (
+    Modes as Modes,
+    beam_matrices as beam_matrices,
+    modes as modes,
+    modes_batched as modes_batched,
+)
 from ._paper_units import (
     PAPER_GENERALIZED_MASS as PAPER_GENERALIZED_MASS,
     PAPER_MODE_SIGNS as PAPER_MODE_SIGNS,
@@ -49,6 +54,7 @@ __all__ = [
     "Modes",
     "beam_matrices",
     "modes",
+    "modes_batched",
     "PAPER_GENERALIZED_MASS",
     "PAPER_MODE_SIGNS",
     "eta_from_paper",

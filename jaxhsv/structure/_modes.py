@@ -18,6 +18,7 @@ docs/contract.md §5. Method (ours where the paper is silent):
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import numpy as np
@@ -152,7 +153,13 @@ def _solve(beam: Beam, n_modes: int):
     r = N_RIGID
     m_rr, m_re, m_ee = mass[:r, :r], mass[:r, r:], mass[r:, r:]
     k_ee = stiff[r:, r:]
-    x = jnp.linalg.solve(m_rr, m_re)  # (2, n): rigid part of the M-orthogonal complement
+    # (2, n): rigid part of the M-orthogonal complement, M_RR^-1 M_RE with the 2 x 2 inverse
+    # written out: a LAPACK solve here would be a batched call under vmap independent of the
+    # Cholesky below, and two such calls at once can deadlock jaxlib's CPU pool (docstring of
+    # `modes`); written out, the program's LAPACK calls form one chain.
+    det = m_rr[0, 0] * m_rr[1, 1] - m_rr[0, 1] * m_rr[1, 0]
+    x = jnp.stack([m_rr[1, 1] * m_re[0] - m_rr[0, 1] * m_re[1],
+                   m_rr[0, 0] * m_re[1] - m_rr[1, 0] * m_re[0]]) / det
     m_t = m_ee - m_re.T @ x
     m_t = 0.5 * (m_t + m_t.T)
     # Flexibility form (ours): Cholesky of the elastic stiffness K_EE = G G^T and eigh of
@@ -198,11 +205,11 @@ def modes(beam: Beam, n_modes: int = 3) -> Modes:
     jit-compiled; differentiable with respect to every array field of the beam (the elastic
     eigenvalues must be distinct, which they are for a 1-D beam).
 
-    Known issue (jaxlib 0.10.x, CPU): a large ``jax.vmap`` of ``modes`` (hundreds of beams or more, worst
-    with a gradient) can hang inside ``block_until_ready``: concurrent batched LAPACK calls block
-    every intra-op worker (``scripts/repro_lapack_deadlock.py`` reproduces it;
-    docs/performance.md). Set ``PJRT_NPROC``
-    above the program's LAPACK calls (32 for vmap + jacrev) or to 1 before JAX starts.
+    Batches (jaxlib 0.10.x, CPU): independent batched LAPACK calls in one program can deadlock
+    the intra-op pool (``scripts/repro_lapack_deadlock.py``; docs/structure.md "Many beams").
+    ``jax.vmap(modes)`` is safe: its LAPACK calls (Cholesky, triangular solves, eigh) form one
+    chain. Its gradient under vmap is not (the backward pass has independent triangular
+    solves): for gradients of many beams use `modes_batched` (one beam at a time).
     """
     if not isinstance(beam, Beam):
         raise ValueError(f"beam must be a jaxhsv.structure.Beam; got {type(beam).__name__}")
@@ -212,4 +219,24 @@ def modes(beam: Beam, n_modes: int = 3) -> Modes:
     return _solve(beam, int(n_modes))
 
 
-__all__ = ["Modes", "modes", "beam_matrices"]
+def modes_batched(beams: Beam, n_modes: int = 3) -> Modes:
+    """`modes` of a batch of beams (every array field with a leading batch axis), one beam at
+    a time (``jax.lax.map``), so that every LAPACK call is unbatched.
+
+    Use it instead of ``jax.vmap(modes)`` inside a program that also differentiates the modes
+    or makes other batched LAPACK calls (``jnp.linalg.eig``/``eigh``/``solve``/``cholesky``
+    under vmap): such calls can deadlock jaxlib 0.10's CPU thread pool when they run at the same
+    time (docs/structure.md "Many beams"). Differentiable like `modes`; returns `Modes` whose
+    arrays have the leading batch axis.
+    """
+    if not isinstance(beams, Beam):
+        raise ValueError(f"beams must be a jaxhsv.structure.Beam; got {type(beams).__name__}")
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)):
+        raise ValueError(f"n_modes={n_modes!r} must be an int in [1, {beams.n_basis}]")
+    _validate.check_range("n_modes", n_modes, 1, beams.n_basis)
+    arrays, static = eqx.partition(beams, eqx.is_array)
+    one = lambda a: _solve(eqx.combine(a, static), int(n_modes))
+    return jax.lax.map(one, arrays)
+
+
+__all__ = ["Modes", "modes", "modes_batched", "beam_matrices"]
