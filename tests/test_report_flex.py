@@ -40,20 +40,22 @@ def _script(name):
 
 
 def test_step_reads_shipped_files_only():
-    sec = _flex.step_flex(_Ctx())
-    assert sec["title"].startswith("The flexible coupling")
-    kinds = {b[0] for b in sec["blocks"]}
+    sec = _flex.render_flex(_flex.step_flex(_Ctx()), _Ctx())
+    assert sec.title.startswith("The flexible coupling")
+    kinds = {b[0] for b in sec.blocks}
     assert {"h3", "text", "table"} <= kinds
-    text = " ".join(b[1] for b in sec["blocks"] if b[0] == "text")
+    text = " ".join(b[1] for b in sec.blocks if b[0] == "text")
     assert "is missing" not in text, text  # every study file is shipped
-    assert sec["rows"] and all(
-        {"quantity", "paper", "jaxhsv", "note"} <= set(r) for r in sec["rows"]
+    assert sec.rows and all(
+        {"quantity", "paper", "jaxhsv", "note"} <= set(r) for r in sec.rows
     )
 
 
 def test_reachable_set_claims_follow_from_the_study_file():
     study = _load(_flex.DEFLECTION_STUDY)
-    _, rows, data = _flex.deflection_blocks(study)
+    res = _flex.deflection_study(study)
+    _, rows = _flex.deflection_blocks(res)
+    data = res.data()
     cases = list(study["cases"].values())
     assert len(cases) >= 10
     # every optimum holds eq. 27 and stays inside its bounds (the max/min bound is a penalty,
@@ -106,7 +108,7 @@ def test_trim_kept_stage():
         assert j["max_scaled_residual"] < 1e-10, key
     inside = [j["delta_tau_deg"][0] for j in kept.values() if j["inside_calibrate_trim_bounds"]]
     assert min(inside) > _paper.DELTA_TAU_DEG[0] / 5
-    blocks, _, _ = _flex.deflection_blocks(study)
+    blocks, _ = _flex.deflection_blocks(_flex.deflection_study(study))
     assert any(b[0] == "table" and b[1][0] == "beam" for b in blocks)
 
 
@@ -134,7 +136,9 @@ def test_figure6_text_matches_the_sweep():
 
 def test_long_period_section_from_sensitivity_file():
     sens = _load(_flex.EIGEN_SENSITIVITY)
-    blocks, rows, data = _flex.long_period(_Ctx(), sens)
+    res = _flex.long_period_result(_Ctx(), sens)
+    blocks, rows = _flex.long_period_blocks(res)
+    data = res.data()
     assert any(b[0] == "table" for b in blocks)
     top = sorted(sens["rows"], key=lambda r: -abs(r["phugoid_dRe_dlnp"]))
     assert data["top"][0] == top[0]["parameter"]

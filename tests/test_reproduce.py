@@ -15,7 +15,13 @@ import subprocess
 import pytest
 
 from jaxhsv.cli import main
-from jaxhsv.report._markdown import AGREES, CALIBRATED, DIFFERS, html_problems
+from jaxhsv.report._markdown import (
+    AGREES,
+    CALIBRATED,
+    DIFFERS,
+    PAPER_INCONSISTENT,
+    html_problems,
+)
 
 
 SECTIONS = ["vehicle", "structure", "aero", "fit", "trim", "stability", "com_extended", "flex",
@@ -93,12 +99,24 @@ def test_reproduce_summary_and_claims(quick_report):
     res = json.loads((out / "results.json").read_text())
     summary = res["summary"]
     assert 6 <= len(summary) <= 10
-    assert {r["flag"] for r in summary} <= {AGREES, DIFFERS, CALIBRATED}
+    assert {r["flag"] for r in summary} <= {AGREES, DIFFERS, CALIBRATED, PAPER_INCONSISTENT}
     claims = " ".join(r["claim"] for r in summary)
     for needed in ("eq. 27", "η1, η2, η3", "Figure 6", "short period", "right-half-plane"):
         assert needed in claims, needed
     # Table 7's not-converged message is said once, not once per row
     sec = res["sections"]
+    # the structure section compares like with like: no rows mixing the paper's η with our
+    # slopes; the paper's Δτ against its own η is a table, stated plainly in the summary
+    assert not any("mixed" in r["quantity"] for r in sec["structure"]["rows"])
+    check = sec["structure"]["data"]["table7_eta_consistency"]
+    lo, hi = check["ratio_range"]
+    assert round(lo, 2) == 0.73 and round(hi, 2) == 1.37
+    dt_row = next(r for r in summary if r["claim"].startswith("Δτ1, Δτ2"))
+    assert dt_row["flag"] == PAPER_INCONSISTENT
+    md = (out / "report.md").read_text()
+    summary_md = md.split("## Summary", 1)[1].split("\n## ", 1)[0]
+    assert "inconsistent with its own η and frequencies" in summary_md
+    assert "|Δτ1| ≤ 0.46°" in summary_md and "between 0.73 and 1.37" in summary_md
     trim_rows = sec["trim"]["rows"]
     assert all("Trim did not converge" not in r["note"] for r in trim_rows)
 

@@ -191,17 +191,18 @@ def negative_drag_note(data):
     }
 
 
-def plot_figure4_5(vehicle, out_dir, alpha_deg=None):
+def plot_figure4_5(vehicle, out_dir, alpha_deg=None, *, data=None):
     """Paper Figures 4 and 5 (lift and drag vs alpha, with/without flexible and viscous).
 
     Each figure has two panels: the four curves, and below them their differences from the
     rigid inviscid curve (the curves nearly coincide, so the effects are only visible there).
+    ``data``: precomputed `figure4_5_data` (skips the sweep).
 
     Returns:
         (paths: list[pathlib.Path] of the two PNGs, data: dict from `figure4_5_data`).
     """
     plt = _pyplot()
-    data = figure4_5_data(vehicle, alpha_deg)
+    data = figure4_5_data(vehicle, alpha_deg) if data is None else data
     out_dir = pathlib.Path(out_dir)
     paths = []
     style = {

@@ -7,16 +7,50 @@ at Table 7 and at a few points of the fit's envelope. Nothing is refitted here. 
 trimmed and linearised live (cheap); the FPM is trimmed live at Table 7 (``ctx.cache``, from the
 trim step) and, in a full run, over the envelope; under ``--quick`` its envelope records come
 from the extended file's provenance (written by ``scripts/fit_com.py --terms extended``).
+`step_com_extended` returns a `ComExtendedResult`; `render_com_extended` draws the tables and the
+figure from it.
 """
 
+import dataclasses
 import os
 
 import numpy as np
 
 from ._markdown import fmt_roots
+from ._results import Section
 
 
 _NAMES = (("paper_terms", "fitted COM, eq. 30 terms"), ("extended", "fitted COM, extended"))
+
+
+@dataclasses.dataclass(frozen=True)
+class ComExtendedResult:
+    """The shipped eq. 30 and extended COM fits against the FPM at Table 7 and the envelope."""
+
+    points: list  #: (Mach, altitude [ft]) of every compared trim, Table 7's first
+    #: model ('fpm', 'paper_terms', 'extended') -> one record per point (`trim_and_poles`:
+    #: α, δe [deg], φ, converged, short-period and phugoid eigenvalues [1/s], flexible ω [rad/s])
+    records: dict
+    fpm_source: str  #: where the FPM records come from (this run, or stored with the fit)
+    table7_max_rel_diff_pct: dict  #: fit -> largest |COM − FPM|/|FPM| of α, δe, φ at Table 7 [%]
+    envelope_max_rel_diff_pct: dict  #: fit -> the same over every point [%]
+    r2: dict  #: fit -> force -> held-out R² (None where not stored)
+    r2_train_test: dict  #: fit -> force -> (train R², held-out R²) (NaN where not stored)
+    added_terms: dict  #: force -> the extended set's terms beyond eq. 30
+    anchor_weight: float | None  #: weight of the trim-consistency term (None: no anchor)
+    stale_pct: float | None  #: this run's FPM trim against the fit's anchor trim [%]
+    files: dict  #: fit -> shipped coefficient file (relative to the package)
+
+    def data(self):
+        return {
+            "points": [list(p) for p in self.points],
+            "records": self.records,
+            "fpm_source": self.fpm_source,
+            "table7_max_rel_diff_pct": self.table7_max_rel_diff_pct,
+            "envelope_max_rel_diff_pct": self.envelope_max_rel_diff_pct,
+            "r2": self.r2,
+            "files": self.files,
+        }
 
 
 def _pct(a, b):
@@ -70,7 +104,7 @@ def _plot(path, points, recs):
     return path
 
 
-def step_com_extended(ctx):
+def step_com_extended(ctx) -> ComExtendedResult:
     from ..fitting.consistency import ENVELOPE_POINTS, TABLE7_POINT, trim_and_poles
     from ..fitting.terms import EXTENDED_ADDED
     from ..models.com import (
@@ -120,39 +154,85 @@ def step_com_extended(ctx):
             "`python scripts/fit_com.py --terms extended`"
         )
     # is the shipped fit still the FPM's? (the FPM trim of this run against the stored one)
-    stale_note = ""
+    stale_pct = None
     tr_live = ctx.cache.get("trim_fpm")
     anchor = (prov.get("trim_anchor", {}).get("trims") or [None])[0]
     if tr_live is not None and anchor is not None and ctx.vehicle_name == "calibrated":
-        d = max(
+        stale_pct = max(
             _pct(float(np.degrees(tr_live.alpha)), anchor["alpha_deg"]),
             _pct(float(np.degrees(tr_live.delta_e)), anchor["delta_e_deg"]),
             _pct(float(tr_live.phi), anchor["phi"]),
         )
+    i7 = points.index(TABLE7_POINT)
+    ref7 = recs["fpm"][i7]
+    worst = {
+        name: max(
+            max(_pct(r[k], q[k]) for k in ("alpha_deg", "delta_e_deg", "phi"))
+            for r, q in zip(recs[name], recs["fpm"])
+        )
+        for name, _ in _NAMES
+    }
+    t7 = {
+        name: max(_pct(recs[name][i7][k], ref7[k]) for k in ("alpha_deg", "delta_e_deg", "phi"))
+        for name, _ in _NAMES
+    }
+    return ComExtendedResult(
+        points=points,
+        records=recs,
+        fpm_source=fpm_src,
+        table7_max_rel_diff_pct=t7,
+        envelope_max_rel_diff_pct=worst,
+        r2={
+            name: {f: cs.stats.get(f, {}).get("test", {}).get("r2") for f in cs.forces}
+            for name, cs in sets.items()
+        },
+        r2_train_test={
+            name: {
+                f: tuple(cs.stats.get(f, {}).get(k, {}).get("r2", float("nan"))
+                         for k in ("train", "test"))
+                for f in sets["extended"].forces
+            }
+            for name, cs in sets.items()
+        },
+        added_terms={f: tuple(EXTENDED_ADDED.get(f, ())) for f in sets["extended"].forces},
+        anchor_weight=(prov.get("trim_anchor") or {}).get("weight"),
+        stale_pct=stale_pct,
+        files={
+            name: os.path.relpath(p, os.path.dirname(os.path.dirname(__file__)))
+            for name, p in (
+                ("paper_terms", FITTED_COEFFICIENTS_PATH),
+                ("extended", FITTED_EXTENDED_COEFFICIENTS_PATH),
+            )
+        },
+    )
+
+
+def render_com_extended(res, ctx):
+    from ..fitting.consistency import TABLE7_POINT
+
+    points, recs = res.points, res.records
+    t7, worst, fpm_src, weight = (res.table7_max_rel_diff_pct, res.envelope_max_rel_diff_pct,
+                                  res.fpm_source, res.anchor_weight)
+    stale_note = ""
+    if res.stale_pct is not None:
         stale_note = (
             f" The FPM trim of this run differs from the one the extended set was anchored to by "
-            f"{d:.2g} % at most"
+            f"{res.stale_pct:.2g} % at most"
             + (
                 " (**stale: rerun `python scripts/fit_com.py --terms extended`**)."
-                if d > 0.1
+                if res.stale_pct > 0.1
                 else " (the shipped fit is current)."
             )
         )
-
-    # R² per output
-    r2_rows = []
-    for f in sets["extended"].forces:
-        sp_, se = sets["paper_terms"].stats.get(f, {}), sets["extended"].stats.get(f, {})
-        r2_rows.append(
-            [
-                f,
-                f"{sp_.get('train', {}).get('r2', float('nan')):.4f}",
-                f"{sp_.get('test', {}).get('r2', float('nan')):.4f}",
-                f"{se.get('train', {}).get('r2', float('nan')):.4f}",
-                f"{se.get('test', {}).get('r2', float('nan')):.4f}",
-                ", ".join(EXTENDED_ADDED.get(f, ())),
-            ]
-        )
+    r2_rows = [
+        [
+            f,
+            *(f"{v:.4f}" for v in res.r2_train_test["paper_terms"][f]),
+            *(f"{v:.4f}" for v in res.r2_train_test["extended"][f]),
+            ", ".join(res.added_terms[f]),
+        ]
+        for f in res.added_terms
+    ]
 
     def trim_row(label, r, ref):
         diffs = (
@@ -200,19 +280,7 @@ def step_com_extended(ctx):
                     "—" if name == "fpm" else f"{_pct(_sp(r), _sp(ref)):.2g} %",
                 ]
             )
-    worst = {
-        name: max(
-            max(_pct(r[k], q[k]) for k in ("alpha_deg", "delta_e_deg", "phi"))
-            for r, q in zip(recs[name], recs["fpm"])
-        )
-        for name, _ in _NAMES
-    }
-    t7 = {
-        name: max(_pct(recs[name][i7][k], ref7[k]) for k in ("alpha_deg", "delta_e_deg", "phi"))
-        for name, _ in _NAMES
-    }
     fig = _plot(ctx.fig("com_extended_trim_errors.png"), points, recs)
-    weight = (prov.get("trim_anchor") or {}).get("weight")
     text = (
         "The eq. 30 term set misses a dependence that our physics-based model has: the fuel "
         "equivalence ratio φ acts in eq. 30 on thrust only, but the nozzle plume's pressure on the "
@@ -230,10 +298,10 @@ def step_com_extended(ctx):
         if weight is not None
         else "The extended coefficient file has no trim anchor."
     )
-    return {
-        "title": "Control-oriented model: the eq. 30 fit beside the extended fit",
-        "text": text,
-        "blocks": [
+    return Section(
+        title="Control-oriented model: the eq. 30 fit beside the extended fit",
+        text=text,
+        blocks=[
             ("h3", "Held-out R² per output (shipped fits, 20 % of 20,000 FPM samples held out)"),
             (
                 "table",
@@ -279,7 +347,7 @@ def step_com_extended(ctx):
                 env_rows,
             ),
         ],
-        "figures": [
+        figures=[
             (
                 fig,
                 "Relative difference of each fitted COM from the FPM at the envelope points: trim "
@@ -288,22 +356,4 @@ def step_com_extended(ctx):
                 "COM trim and short-period errors over the envelope",
             )
         ],
-        "data": {
-            "points": [list(p) for p in points],
-            "records": recs,
-            "fpm_source": fpm_src,
-            "table7_max_rel_diff_pct": t7,
-            "envelope_max_rel_diff_pct": worst,
-            "r2": {
-                name: {f: cs.stats.get(f, {}).get("test", {}).get("r2") for f in cs.forces}
-                for name, cs in sets.items()
-            },
-            "files": {
-                name: os.path.relpath(p, os.path.dirname(os.path.dirname(__file__)))
-                for name, p in (
-                    ("paper_terms", FITTED_COEFFICIENTS_PATH),
-                    ("extended", FITTED_EXTENDED_COEFFICIENTS_PATH),
-                )
-            },
-        },
-    }
+    )

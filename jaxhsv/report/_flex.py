@@ -11,8 +11,12 @@ reads (so ``--quick`` stays fast and the report never recalibrates):
 
 The long-period mode's stability is recomputed here from the report's own FPM trim (the stability
 step has compiled the linearisation already, so this costs one more call).
+
+`step_flex` returns a `FlexResult` (`DeflectionResult`, `LongPeriodResult`, `Figure6Result`);
+`render_flex` and the ``*_blocks`` functions turn those into the section's blocks and rows.
 """
 
+import dataclasses
 import json
 import math
 import os
@@ -20,6 +24,7 @@ import os
 import numpy as np
 
 from .. import _paper
+from ._results import Section
 
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
@@ -47,16 +52,68 @@ def _missing(path, script):
 # the reachable set of the deflections (docs/structure.md)
 
 
-def deflection_blocks(study):
-    """Blocks (h3/text/table) and comparison rows for the deflection study."""
+#: The plausible corner of the study's bounds (docs/structure.md): max/min of m and EI <= R,
+#: at most P of the mass concentrated.
+PLAUSIBLE_R, PLAUSIBLE_P = 10, 0.7
+
+
+@dataclasses.dataclass(frozen=True)
+class DeflectionResult:
+    """The reachable set of Δτ at trim (`scripts/calibrate_deflections.py`, docs/structure.md).
+
+    The case records are the study file's own (Δτ in deg, bounds, beam ratios, trims).
+    """
+
+    study: dict | None  #: the shipped study file (None: missing)
+    best_plausible: dict | None  #: most negative static Δτ1 with R <= 10, P <= 0.7
+    best_any: dict | None  #: most negative static Δτ1 of every case
+    ei_scan_peak: dict | None  #: eq. 27 dropped, EI scaled: the scan's most negative Δτ1
+    best_trim_kept: dict | None  #: most negative Δτ1 with Table 7's trim kept, inside bounds
+    plausible_R: float = PLAUSIBLE_R
+    plausible_P: float = PLAUSIBLE_P
+
+    @property
+    def best_plausible_dtau1_deg(self):
+        """Most negative Δτ1 a plausible beam gives at trim [deg] (None: no study)."""
+        return None if self.best_plausible is None else self.best_plausible["static_dtau_deg"][0]
+
+    def data(self):
+        if self.study is None:
+            return {}
+        return {
+            "best_plausible": self.best_plausible,
+            "best_any": self.best_any,
+            "required": self.study["required"],
+            "shipped": self.study["shipped"],
+            "trim_kept": self.study.get("trim_kept") or None,
+        }
+
+
+def deflection_study(study) -> DeflectionResult:
+    """The study file's findings (``study``: the loaded file, or None when missing)."""
     if study is None:
-        return [("text", _missing(DEFLECTION_STUDY, "scripts/calibrate_deflections.py"))], [], {}
-    p1, p2 = _paper.DELTA_TAU_DEG
-    sh, rq = study["shipped"], study["required"]
+        return DeflectionResult(None, None, None, None, None)
     cases = list(study["cases"].values())
     best = min(cases, key=lambda c: c["static_dtau_deg"][0]) if cases else None
-    plaus = [c for c in cases if c["R"] <= 10 and c["P"] <= 0.7]
+    plaus = [c for c in cases if c["R"] <= PLAUSIBLE_R and c["P"] <= PLAUSIBLE_P]
     best_pl = min(plaus, key=lambda c: c["static_dtau_deg"][0]) if plaus else None
+    scan = study["required"].get("ei_scan", [])
+    peak = min(scan, key=lambda r: r["static_dtau_deg"][0]) if scan else None
+    kept = study.get("trim_kept") or {}
+    ok = [j for k, j in kept.items() if k != "shipped" and j["inside_calibrate_trim_bounds"]]
+    bk = min(ok, key=lambda j: j["delta_tau_deg"][0]) if ok else None
+    return DeflectionResult(study, best_pl, best, peak, bk)
+
+
+def deflection_blocks(res):
+    """Blocks (h3/text/table) and comparison rows of a `DeflectionResult`."""
+    study = res.study
+    if study is None:
+        return [("text", _missing(DEFLECTION_STUDY, "scripts/calibrate_deflections.py"))], []
+    p1, p2 = _paper.DELTA_TAU_DEG
+    rq = study["required"]
+    cases = list(study["cases"].values())
+    best, best_pl = res.best_any, res.best_plausible
     rows = []
     header = [
         "bound R (max/min m, EI)",
@@ -150,8 +207,7 @@ def deflection_blocks(study):
         ("text", text),
         ("table", header, table),
     ]
-    scan = rq.get("ei_scan", [])
-    peak = min(scan, key=lambda r: r["static_dtau_deg"][0]) if scan else None
+    peak = res.ei_scan_peak
     why = (
         "Why it cannot reach: in mean axes the elastic deflection is the flexibility of the modes "
         "times the part of the load that the mass distribution does not balance "
@@ -211,10 +267,8 @@ def deflection_blocks(study):
             ),
             ("table", kh, kt),
         ]
-        data_kept = kept
-        ok = [j for k, j in kept.items() if k != "shipped" and j["inside_calibrate_trim_bounds"]]
-        if ok:
-            bk = min(ok, key=lambda j: j["delta_tau_deg"][0])
+        bk = res.best_trim_kept
+        if bk is not None:
             rows.append(
                 {
                     "quantity": "largest |Δτ1| with Table 7's α, δe, φ kept (c_e, x_cg, η_c re-fitted "
@@ -225,25 +279,51 @@ def deflection_blocks(study):
                     f"{bk['delta_tau_deg'][1]:+.4f}° (paper {p2:+.4f}°)",
                 }
             )
-    else:
-        data_kept = None
-    data = {
-        "best_plausible": best_pl,
-        "best_any": best,
-        "required": rq,
-        "shipped": sh,
-        "trim_kept": data_kept,
-    }
-    return blocks, rows, data
+    return blocks, rows
 
 
 # --------------------------------------------------------------------------------------------
 # the long-period mode
 
 
-def long_period(ctx, sens):
-    """The FPM's long-period mode at its own trim, and the parameters that move it most."""
-    blocks, rows, data = [("h3", "The long-period (phugoid) mode and what moves it")], [], {}
+@dataclasses.dataclass(frozen=True)
+class LongPeriodResult:
+    """The FPM's long-period (phugoid) mode at its trim and what moves it."""
+
+    vehicle_name: str
+    eigenvalue: complex | None  #: λ with Im λ >= 0 [1/s] (None: no FPM trim, no study)
+    where: str  #: where λ comes from (this run's trim, or the shipped sensitivity study)
+    sensitivity: dict | None  #: `eigen_sensitivity.json` (None: missing)
+    top: list  #: the ten parameters with the largest |d Re λ / d ln p|, largest first
+    nearest: list  #: every parameter, by the relative change that puts λ on the axis
+
+    @property
+    def unstable(self):
+        return None if self.eigenvalue is None else self.eigenvalue.real >= 0
+
+    def n_within(self, x):
+        """How many parameters put λ on the axis with a relative change of at most x."""
+        return sum(abs(r["phugoid_rel_change_to_axis"]) <= x for r in self.nearest)
+
+    def data(self):
+        data = {}
+        if self.eigenvalue is not None:
+            data["phugoid"] = [self.eigenvalue.real, self.eigenvalue.imag]
+        if self.sensitivity is not None:
+            data.update(
+                sensitivity_phugoid=complex(*self.sensitivity["phugoid"]).real,
+                n_within_5pct=self.n_within(0.05),
+                n_within_10pct=self.n_within(0.10),
+                n_within_25pct=self.n_within(0.25),
+                top=[r["parameter"] for r in self.top],
+                nearest=self.nearest[0]["parameter"],
+            )
+        return data
+
+
+def long_period_result(ctx, sens) -> LongPeriodResult:
+    """The FPM's long-period mode at its own trim (``ctx.cache``), and the shipped
+    sensitivities ``sens`` (the loaded `eigen_sensitivity.json`, or None)."""
     model, tr = ctx.cache.get("fpm"), ctx.cache.get("trim_fpm")
     ph = None
     if model is not None and tr is not None and bool(np.asarray(tr.converged)):
@@ -251,16 +331,29 @@ def long_period(ctx, sens):
 
         modes = {m.name: m for m in classify_modes(linearize(model, tr))}
         ph = modes.get("phugoid")
-    vname = ctx.vehicle_name
     lam, where = None, ""
     if ph is not None:
         lam = max(ph.eigenvalues, key=lambda e: e.imag)
         where = "this report's FPM trim"
-    elif sens is not None and vname == "calibrated":
+    elif sens is not None and ctx.vehicle_name == "calibrated":
         lam = complex(*sens["phugoid"])
         where = "the shipped sensitivity study (the FPM trim is not in this run)"
+    rows = [] if sens is None else sens["rows"]
+    return LongPeriodResult(
+        vehicle_name=ctx.vehicle_name,
+        eigenvalue=None if lam is None else complex(lam),
+        where=where,
+        sensitivity=sens,
+        top=sorted(rows, key=lambda r: -abs(r["phugoid_dRe_dlnp"]))[:10],
+        nearest=sorted(rows, key=lambda r: abs(r["phugoid_rel_change_to_axis"])),
+    )
+
+
+def long_period_blocks(res):
+    """Blocks and comparison rows of a `LongPeriodResult`."""
+    blocks, rows = [("h3", "The long-period (phugoid) mode and what moves it")], []
+    vname, lam, where, sens = res.vehicle_name, res.eigenvalue, res.where, res.sensitivity
     if lam is not None:
-        data["phugoid"] = [lam.real, lam.imag]
         verdict = "unstable" if lam.real >= 0 else "stable"
         rows.append(
             {
@@ -294,9 +387,9 @@ def long_period(ctx, sens):
                 text + " " + _missing(EIGEN_SENSITIVITY, "scripts/eigen_sensitivity.py --json ..."),
             )
         )
-        return blocks, rows, data
+        return blocks, rows
     ph_s = complex(*sens["phugoid"])
-    top = sorted(sens["rows"], key=lambda r: -abs(r["phugoid_dRe_dlnp"]))[:10]
+    top = res.top
     text += (
         " Eigenvalue sensitivities by AD through the implicit trim "
         "(`scripts/eigen_sensitivity.py`, d Re λ / d ln p, one parameter at a time; the last "
@@ -320,22 +413,12 @@ def long_period(ctx, sens):
         ]
         for r in top
     ]
-    near = sorted(sens["rows"], key=lambda r: abs(r["phugoid_rel_change_to_axis"]))
-    n5, n10, n25 = (
-        sum(abs(r["phugoid_rel_change_to_axis"]) <= x for r in near) for x in (0.05, 0.10, 0.25)
-    )
+    near = res.nearest
+    n5, n10, n25 = (res.n_within(x) for x in (0.05, 0.10, 0.25))
     crossers = "; ".join(
         f"{r['parameter'].lstrip('.')} {r['phugoid_rel_change_to_axis']:+.1%}"
         for r in near
         if abs(r["phugoid_rel_change_to_axis"]) <= 0.25
-    )
-    data.update(
-        sensitivity_phugoid=ph_s.real,
-        n_within_5pct=n5,
-        n_within_10pct=n10,
-        n_within_25pct=n25,
-        top=[r["parameter"] for r in top],
-        nearest=near[0]["parameter"],
     )
     blocks += [
         ("text", text),
@@ -354,7 +437,7 @@ def long_period(ctx, sens):
             "is therefore not reproduced, and not within reach of a small recalibration.",
         ),
     ]
-    return blocks, rows, data
+    return blocks, rows
 
 
 # --------------------------------------------------------------------------------------------
@@ -365,10 +448,26 @@ def _f6_index(f6, x):
     return int(np.argmin(np.abs(np.asarray(f6["dtau1_deg"]) - x)))
 
 
-def figure6_blocks(f6, own_dtau1_deg=None):
-    """Blocks and rows for Figure 6 from the engine-chain sweep."""
+@dataclasses.dataclass(frozen=True)
+class Figure6Result:
+    """Figure 6 from the engine chain (`figure6_physics.json`, docs/propulsion.md)."""
+
+    physics: dict | None  #: the shipped sweep (None: missing): T [lbf/ft] etc. vs Δτ1 [deg]
+    own_dtau1_deg: float | None  #: Δτ1 at this report's FPM trim [deg] (None: not trimmed)
+
+    def data(self):
+        f6 = self.physics
+        if f6 is None:
+            return {}
+        return {"summary": f6["fpm_call_summary"], "cowl_fixed_summary": f6["cowl_fixed_summary"],
+                "nozzle_quoted_summary": f6.get("nozzle_quoted_summary")}
+
+
+def figure6_blocks(res):
+    """Blocks and rows of a `Figure6Result`."""
+    f6, own_dtau1_deg = res.physics, res.own_dtau1_deg
     if f6 is None:
-        return [("text", _missing(FIGURE6_PHYSICS, "scripts/explain_figure6.py"))], [], {}
+        return [("text", _missing(FIGURE6_PHYSICS, "scripts/explain_figure6.py"))], []
     s, sc = f6["fpm_call_summary"], f6["cowl_fixed_summary"]
     sn = f6.get("nozzle_quoted_summary")
     d = np.asarray(f6["dtau1_deg"])
@@ -433,7 +532,7 @@ def figure6_blocks(f6, own_dtau1_deg=None):
         ("text", figure6_text(f6, own_dtau1_deg)),
         ("table", header, table),
     ]
-    return blocks, rows, {"summary": s, "cowl_fixed_summary": sc, "nozzle_quoted_summary": sn}
+    return blocks, rows
 
 
 def figure6_text(f6, own_dtau1_deg=None):
@@ -517,18 +616,38 @@ def _own_dtau1_deg(ctx):
     return math.degrees(float(model.modes.Phi1 @ np.asarray(tr.eta)))
 
 
-def step_flex(ctx):
-    """The flexible-coupling section from the shipped study files."""
-    b1, r1, d1 = deflection_blocks(_load(DEFLECTION_STUDY))
-    b2, r2, d2 = long_period(ctx, _load(EIGEN_SENSITIVITY))
-    b3, r3, d3 = figure6_blocks(_load(FIGURE6_PHYSICS), _own_dtau1_deg(ctx))
-    return {
-        "title": "The flexible coupling: deflections at trim, the long-period mode, Figure 6",
-        "text": "Read from the shipped study files (scripts/calibrate_deflections.py, "
+@dataclasses.dataclass(frozen=True)
+class FlexResult:
+    """The flexible-coupling section: deflections at trim, the long-period mode, Figure 6."""
+
+    deflections: DeflectionResult
+    long_period: LongPeriodResult
+    figure6: Figure6Result
+
+    def data(self):
+        return {"deflections": self.deflections.data(), "long_period": self.long_period.data(),
+                "figure6": self.figure6.data()}
+
+
+def step_flex(ctx) -> FlexResult:
+    """The flexible-coupling results from the shipped study files."""
+    return FlexResult(
+        deflections=deflection_study(_load(DEFLECTION_STUDY)),
+        long_period=long_period_result(ctx, _load(EIGEN_SENSITIVITY)),
+        figure6=Figure6Result(_load(FIGURE6_PHYSICS), _own_dtau1_deg(ctx)),
+    )
+
+
+def render_flex(res, ctx):
+    b1, r1 = deflection_blocks(res.deflections)
+    b2, r2 = long_period_blocks(res.long_period)
+    b3, r3 = figure6_blocks(res.figure6)
+    return Section(
+        title="The flexible coupling: deflections at trim, the long-period mode, Figure 6",
+        text="Read from the shipped study files (scripts/calibrate_deflections.py, "
         "scripts/eigen_sensitivity.py, scripts/explain_figure6.py); nothing is "
         "recalibrated here. Physical angles Δτ compare directly with the paper's "
         "(docs/contract.md §5).",
-        "blocks": b1 + b2 + b3,
-        "rows": r1 + r2 + r3,
-        "data": {"deflections": d1, "long_period": d2, "figure6": d3},
-    }
+        blocks=b1 + b2 + b3,
+        rows=r1 + r2 + r3,
+    )

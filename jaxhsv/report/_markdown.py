@@ -104,8 +104,11 @@ _TABLE_SEP = re.compile(r"^\|?\s*:?-{3,}:?\s*(\|\s*:?-{3,}:?\s*)*\|?\s*$")
 _LIST_ITEM = re.compile(r"^\s*[-*]\s+(.*)$")
 
 #: The summary's flags; a table cell whose whole text is one of them gets its CSS class.
+#: PAPER_INCONSISTENT: the paper's own numbers contradict each other (not a model result).
 AGREES, DIFFERS, CALIBRATED = "✓ agrees", "✗ differs", "≡ calibrated"
-FLAG_CLASSES = {AGREES: "agree", DIFFERS: "differ", CALIBRATED: "calib"}
+PAPER_INCONSISTENT = "⚠ paper inconsistent"
+FLAG_CLASSES = {AGREES: "agree", DIFFERS: "differ", CALIBRATED: "calib",
+                PAPER_INCONSISTENT: "inconsistent"}
 
 
 def slugify(text):
@@ -261,7 +264,8 @@ table{border-collapse:collapse;margin:1em 0;display:block;overflow-x:auto;max-wi
 td,th{border:1px solid #bbb;padding:3px 8px;font-size:90%;vertical-align:top}
 th{background:#eee;text-align:left}
 td.agree{background:#e6f4e6}td.differ{background:#fbe3e3;font-weight:bold}
-td.calib{background:#eef0f8}td.agree,td.differ,td.calib{white-space:nowrap}
+td.calib{background:#eef0f8}td.inconsistent{background:#fdf0d5}
+td.agree,td.differ,td.calib,td.inconsistent{white-space:nowrap}
 figure{margin:1.5em 0}
 figure img{display:block;width:100%;max-width:960px;height:auto;margin:0 auto}
 figcaption{max-width:960px;margin:.4em auto 0;font-size:92%;color:#333}
