@@ -8,9 +8,9 @@ import subprocess
 import sys
 
 import pytest
+from _helpers import ROOT
 
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "benchmarks", "results")
 
 

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from _helpers import ROOT
 
 from jaxhsv._deps import MissingDependencyError, dependency_error, install_hint
 from jaxhsv.analysis import StateSpace, to_python_control
@@ -86,11 +87,10 @@ def test_every_third_party_import_is_declared():
     ``jaxhsv._deps.require`` (so a missing one is named). A static check: jax itself pulls
     scipy in, so a fresh install (tests/test_install.py) would not notice scipy undeclared."""
     import ast
-    import pathlib
     import re
 
     tomllib = pytest.importorskip("tomllib")
-    root = pathlib.Path(__file__).resolve().parents[1]
+    root = ROOT
     project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
 
     def names(reqs):

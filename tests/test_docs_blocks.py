@@ -15,16 +15,15 @@ which.
 
 import json
 import os
-import pathlib
 import re
 import shlex
 import subprocess
 import sys
 
 import pytest
+from _helpers import ROOT
 
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 ILLUSTRATIVE = "<!-- illustrative -->"
 _FENCE = re.compile(r"^```([^\n`]*)\n(.*?)^```[ \t]*$", re.S | re.M)
 _SHELL = {"", "bash", "sh", "shell", "console"}

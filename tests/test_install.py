@@ -14,11 +14,10 @@ import subprocess
 import sys
 
 import pytest
+from _helpers import ROOT
 
 from jaxhsv.cli import main
 
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 pytestmark = pytest.mark.slow
 

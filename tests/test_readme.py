@@ -1,15 +1,12 @@
 """The README's Python examples are executed, so they stay true."""
 
 import os
-import pathlib
 import re
 import subprocess
 import sys
 
 import pytest
-
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+from _helpers import ROOT
 
 
 def _python_blocks():

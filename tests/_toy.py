@@ -1,4 +1,5 @@
-"""A cheap analytic toy model used by the data/fitting tests (and checks of the toy itself).
+"""A cheap analytic toy model used by the data/fitting tests (its own checks are in
+tests/database/test_data_toy.py).
 
 The toy's force coefficients are planted polynomials in eq. 30 terms (``PLANTED``), so a fit of
 its database must recover them exactly; points with phi > PHI_CHOKE are flagged as thermal
@@ -164,16 +165,3 @@ class ToyModel(AbstractModel):
             N=nan(jnp.stack([qS * C["C_N1"], qS * C["C_N2"], qS * C["C_N3"]])),
             regime=jnp.where(bad, int(Regime.THERMAL_CHOKING), 0).astype(jnp.int32),
         )
-
-
-def test_toy_forces_by_hand():
-    # one point by hand: C_L at Ma = 8 (V = 8 a(85 kft)), alpha = 0.01, delta_e = 0.02, rigid
-    m = ToyModel()
-    V = 8 * 980.95
-    z = jnp.zeros(3)
-    F = m.forces(V, 85000.0, 0.01, 0.0, z, z, 0.02, 0.5)
-    cl = -0.006 * 8 + 5.8 * 0.01 + 0.75 * 0.02 + 0.06
-    np.testing.assert_allclose(float(F.L), 0.5 * RHO0 * V**2 * S * cl, rtol=1e-13)
-    assert int(F.regime) == 0
-    F = m.forces(V, 85000.0, 0.01, 0.0, z, z, 0.02, 1.45)
-    assert np.isnan(float(F.L)) and int(F.regime) == int(Regime.THERMAL_CHOKING)

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.optimize
+from _helpers import ROOT
 
 from jaxhsv.structure import (
     ETA_TABLE7,
@@ -561,7 +562,7 @@ def test_calibration_script_reproduces_frequencies(tmp_path):
         capture_output=True,
         text=True,
         timeout=600,
-        cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+        cwd=ROOT,
     )
     assert res.returncode == 0, res.stderr
     assert "meets 1e-4" in res.stdout

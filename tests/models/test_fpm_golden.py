@@ -28,15 +28,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _helpers import DATA, TESTS
 
 from jaxhsv.analysis import linearize, trim
 from jaxhsv.models.fpm import PhysicsModel
 from jaxhsv.vehicle import calibrated_vehicle
 
 
-HERE = os.path.join(os.path.dirname(__file__), "data")
-OLD = np.load(os.path.join(HERE, "golden_fpm.npz"))
-REFINED = np.load(os.path.join(HERE, "golden_fpm_cheb96.npz"))
+OLD = np.load(DATA / "golden_fpm.npz")
+REFINED = np.load(DATA / "golden_fpm_cheb96.npz")
 INPUTS = ("V", "h", "alpha", "Q", "eta", "eta_dot", "delta_e", "phi")
 RTOL = 1e-10  # restructuring and kernel changes may move results by rounding only
 
@@ -140,7 +140,7 @@ import json, os, sys
 import jax
 jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp, numpy as np
-sys.path.insert(0, {tests!r})
+sys.path[:0] = [{here!r}, {tests!r}]
 from test_fpm_golden import INPUTS, REFINED, _outputs, rel_err
 from jaxhsv.models.fpm import PhysicsModel
 from jaxhsv.vehicle import calibrated_vehicle
@@ -163,7 +163,8 @@ def test_golden_at_default_optimisation_level():
         if "xla_backend_optimization_level" not in f and "xla_cpu_use_fusion_emitters" not in f
     )
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
-    script = _DEFAULT_LEVEL_SCRIPT.format(tests=os.path.dirname(__file__))
+    script = _DEFAULT_LEVEL_SCRIPT.format(here=os.path.dirname(os.path.abspath(__file__)),
+                                         tests=str(TESTS))
     p = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600
     )

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from test_data_toy import PHI_CHOKE, PLANTED, ToyModel
+from _toy import PHI_CHOKE, PLANTED, ToyModel
 
 from jaxhsv.data import generate, table1
 from jaxhsv.fitting import (

@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _helpers import ROOT
 
 from jaxhsv.cli import main
 from jaxhsv.vehicle import (
@@ -25,7 +26,6 @@ from jaxhsv.vehicle import (
 )
 
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 M_CAL = 319.5916865201444  # the committed calibration's m [slug/ft]
 
 

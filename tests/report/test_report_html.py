@@ -5,7 +5,8 @@ Regression: report.html used to show the fit-quality and coefficient tables as r
 rows never closed and images without alt text.
 """
 
-import pathlib
+
+from _helpers import ROOT
 
 from jaxhsv.report._markdown import (
     DIFFERS,
@@ -99,7 +100,7 @@ def test_number_typography():
 
 def test_no_unused_readme_figures():
     """docs/figures/ keeps only the figures the README shows."""
-    root = pathlib.Path(__file__).resolve().parents[1]
+    root = ROOT
     readme = (root / "README.md").read_text()
     for f in (root / "docs" / "figures").glob("*.png"):
         assert f"docs/figures/{f.name}" in readme, f.name

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from test_data_toy import PLANTED
+from _toy import PLANTED
 
 from jaxhsv.fitting.compare import compare, table7_check
 from jaxhsv.models.com import CoefficientSet, paper_coefficients, paper_com

@@ -3,17 +3,17 @@ tuning lowers the cost on initial states it was not trained on (Parker's COM); o
 default model, the fixed step resolves the closed loop and every rollout stays valid."""
 
 import importlib.util
-import pathlib
 
 import numpy as np
 import pytest
+from _helpers import ROOT
 
 from jaxhsv.analysis import linearize, trim
 from jaxhsv.models.parker import ParkerCOM
 
 
 def _example():
-    path = pathlib.Path(__file__).parents[1] / "examples" / "lqr_tuning.py"
+    path = ROOT / "examples" / "lqr_tuning.py"
     spec = importlib.util.spec_from_file_location("lqr_tuning", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

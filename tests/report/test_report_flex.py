@@ -14,12 +14,10 @@ import os
 
 import numpy as np
 import pytest
+from _helpers import ROOT
 
 from jaxhsv import _paper
 from jaxhsv.report import _flex
-
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 class _Ctx:

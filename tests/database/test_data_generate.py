@@ -9,13 +9,13 @@ import zipfile
 
 import numpy as np
 import pytest
-from test_data_toy import CBAR, PHI_CHOKE, PLANTED, ZT, S, ToyModel, _poly
+from _helpers import TESTS
+from _toy import CBAR, PHI_CHOKE, PLANTED, ZT, S, ToyModel, _poly
 
 from jaxhsv.data import DatabaseError, generate, generate_to_file, load_database, table1
 from jaxhsv.data.generate import _Progress, partial_dir
 
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 DESIGN = table1(seed=3)
 N = 300
 CHUNK = 64  # 5 chunks, the last one padded (300 = 4 * 64 + 44)
@@ -223,7 +223,7 @@ import os, sys, json
 sys.path.insert(0, {here!r})
 import jax, numpy as np
 jax.config.update("jax_enable_x64", True)
-from test_data_toy import ToyModel
+from _toy import ToyModel
 from jaxhsv.data import generate, table1
 db = generate(ToyModel(), table1(seed=3), 200, chunk_size=50)  # 4 devices: padded to 52
 np.savez({out!r}, **db.arrays)
@@ -238,7 +238,7 @@ def test_multi_device_bit_identical(tmp_path):
         env = dict(os.environ, JAX_ENABLE_X64="1", JAX_PLATFORMS="cpu")
         env["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={nd}"
         p = subprocess.run(
-            [sys.executable, "-c", _SCRIPT.format(here=HERE, out=out)],
+            [sys.executable, "-c", _SCRIPT.format(here=str(TESTS), out=out)],
             capture_output=True,
             text=True,
             env=env,

@@ -4,10 +4,10 @@ two first gradients against each other, and the failure path (docs/design_study.
 
 import importlib.util
 import json
-import pathlib
 
 import numpy as np
 import pytest
+from _helpers import ROOT
 
 from jaxhsv.analysis import classify_modes, linearize, trim
 from jaxhsv.models.fpm import PhysicsModel
@@ -16,7 +16,7 @@ from jaxhsv.vehicle import apply_overrides, calibrated_vehicle
 
 
 def _example():
-    path = pathlib.Path(__file__).parents[1] / "examples" / "design_study.py"
+    path = ROOT / "examples" / "design_study.py"
     spec = importlib.util.spec_from_file_location("design_study", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

@@ -7,13 +7,11 @@ import os
 import equinox as eqx
 import numpy as np
 import pytest
+from _helpers import ROOT
 
 from jaxhsv.analysis import linearize, poles, trim
 from jaxhsv.models.fpm import PhysicsModel
 from jaxhsv.vehicle import calibrated_vehicle
-
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def _load_script():

@@ -1,7 +1,7 @@
 """Figures 7 and 8 (fit surface over model points): files written, data used are the model's."""
 
 import numpy as np
-from test_data_toy import ToyModel
+from _toy import ToyModel
 
 from jaxhsv.models.com import CurveFitModel, paper_coefficients
 from jaxhsv.plotting import fits
