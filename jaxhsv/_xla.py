@@ -57,7 +57,7 @@ The flag is appended to ``XLA_FLAGS`` when ``jaxhsv`` is imported, and only if a
 - no JAX backend has been initialised yet (XLA reads the variable once, at start-up).
 
 The flag and the options change only how CPU kernels are compiled, never what they compute (the
-golden outputs of tests/test_fpm_golden.py agree with and without them, to rounding); GPU
+golden outputs of tests/models/test_fpm_golden.py agree with and without them, to rounding); GPU
 compiles ignore ``xla_cpu_*`` flags and options.
 ``jaxhsv.compile_flags_applied()`` says whether it was applied in this process.
 """

@@ -9,7 +9,7 @@ trim, A and B there, and a small database. Run with the code whose results are t
 
 The shipped files were written from a checkout of commit 9070b43 (the model before the restructuring
 for compile time): ``golden_fpm.npz`` as it was, ``golden_fpm_cheb96.npz`` with that checkout's
-``N_CHEB`` mode-table size raised from 48 to 96 (tests/test_fpm_golden.py says why).
+``N_CHEB`` mode-table size raised from 48 to 96 (tests/models/test_fpm_golden.py says why).
 """
 
 import argparse

@@ -76,7 +76,7 @@ def isentropic(M, gamma=1.4):
 _N_AREA = 4  # Halley steps of the area-ratio inverse [ours]: from the start below, 4 steps agree
 # with 40 Newton steps to 2.7e-15 (relative) for A/A* in [1.01, 1e8] and gamma in [1.05, 1.67]
 # (Newton needs 6 for the same); nearer A/A* = 1 the problem
-# itself is conditioned as eps/(M - 1) (checked by tests/test_gas_api.py).
+# itself is conditioned as eps/(M - 1) (checked by tests/gas/test_gas_api.py).
 
 
 def _solve_area_ratio(A, gamma):

@@ -164,7 +164,7 @@ _PM_START_DEG = 8  # degree of the fitted start of the static-gamma inverse [our
 # at most for gamma in [1.05, 1.67] (measured on 20,001 points, nu/nu_max from 1e-18 to 1 - 1e-9)
 _PM_STATIC_ITERS = 1  # Halley steps after it: the error goes ~e^3 a step, 2e-5 -> ~1e-14; measured
 # against 40 steps from the asymptotic starts: within 2.7e-14 of M for nu < 0.99 nu_max with 1 or
-# 2 steps alike (rounding), gamma 1.05-5/3 (tests/test_gas_expansion.py)
+# 2 steps alike (rounding), gamma 1.05-5/3 (tests/gas/test_gas_expansion.py)
 
 
 @functools.lru_cache(maxsize=32)
@@ -201,7 +201,7 @@ def _pm_start_coeffs(g: float):
 def _inverse_pm_solve_static(nu, g: float):
     """`_inverse_pm_solve` for a Python-float gamma: the fitted start of `_pm_start_coeffs`,
     then `_PM_STATIC_ITERS` Halley step(s) instead of `_PM_ITERS` from the asymptotes [ours].
-    Agrees with the traced-gamma solver to rounding (tests/test_gas_expansion.py)."""
+    Agrees with the traced-gamma solver to rounding (tests/gas/test_gas_expansion.py)."""
     k = (g + 1.0) / (g - 1.0)
     numax = 0.5 * math.pi * (math.sqrt(k) - 1.0)
     tiny = jnp.finfo(nu.dtype).tiny

@@ -257,7 +257,7 @@ _N_NEWTON = 4  # Newton steps on H after the closed form [ours]. The closed-form
 # the larger of two lower bounds: the closed-form root moved left by 8 sqrt(eps)(1 + y*) (more
 # than its error) and the first Newton step from y = 0, tt A/(2(sqrt(M^2-1) + tt)) (good where
 # the closed form is poor, theta -> 0). This makes the iteration safe in float32 as well as
-# float64; the accuracy is checked against 12 steps by tests/test_gas_shocks.py.
+# float64; the accuracy is checked against 12 steps by tests/gas/test_gas_shocks.py.
 
 
 def _weak_y_solve(M1, tt, gamma):

@@ -40,7 +40,7 @@ from ..vehicle import geometry, to_body
 FLAT_NAMES = ("upper", "forebody", "nacelle")
 
 N_CHEB_AFT = 32  # terms of the aftbody mode table (ours). The calibrated beam needs all of them
-# (24 terms: 4e-11 of max|phi'|); tests/test_fpm.py checks the table against the beam's own modes
+# (24 terms: 4e-11 of max|phi'|); tests/models/test_fpm.py checks the table against the beam's own modes
 # to 1e-12 of max|phi| and max|phi'| (7e-15 measured) for the literature and calibrated beams and
 # the calibrated one with 1.5x mass and EI shapes.
 
@@ -106,7 +106,7 @@ class ChebTable(eqx.Module):
     share of the vmapped model's kernel time. The power
     basis on [-1, 1] costs accuracy only through sum_m |c_m| (1 + sqrt 2)^m: for the literature
     and calibrated beams that is 2-17 times max|c| per column, i.e. ~1e-15 of max|phi|
-    (tests/test_fpm.py checks the table against the beam's own modes).
+    (tests/models/test_fpm.py checks the table against the beam's own modes).
 
     Attributes:
         coeffs: (K, 6) power-basis coefficients in u of (phi_1..3, phi'_1..3).

@@ -92,7 +92,7 @@ def exponential_density(h, rho0=RHO0, h0=H0, hs=HS):
     References:
         docs/contract.md §2 [parker].
     """
-    # Same formula as jaxhsv.atmosphere.exponential (checked in tests/test_parker.py when that
+    # Same formula as jaxhsv.atmosphere.exponential (checked in tests/models/test_parker.py when that
     # exists); kept here so rho0, h0, hs stay differentiable model parameters.
     return rho0 * jnp.exp(-(h - h0) / hs)
 

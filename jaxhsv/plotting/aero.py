@@ -77,7 +77,7 @@ def _sweep(vehicle, alphas, eta, eta_dot):
     the rigid and unsteady categories of the same evaluation: one compiled program serves the
     four curves of Figures 4-5 and Figure 6 (a second options set would be a second compiled
     program). Tested against the inviscid model itself
-    (tests/test_fpm_figures.py)."""
+    (tests/plotting/test_fpm_figures.py)."""
     from ..atmosphere import us76
     from ..models.fpm import PhysicsModel
     from ..units import DEG

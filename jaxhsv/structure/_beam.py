@@ -31,7 +31,7 @@ MAX_BASIS = 40  # beyond this the elastic basis needs more than float64 offers (
 def _default_n_quad(n_basis: int) -> int:
     # Gauss-Legendre on [0, 1]: the basis products oscillate with up to 2 b_n ~ 2 pi (n + 1/2);
     # 3 nodes per basis function + a margin integrates them (and smooth m, EI) to ~1e-14 (ours,
-    # checked in tests/test_structure.py::test_quadrature_orthonormal_basis).
+    # checked in tests/structure/test_structure.py::test_quadrature_orthonormal_basis).
     return max(48, 3 * n_basis + 24)
 
 

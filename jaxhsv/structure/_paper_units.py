@@ -11,7 +11,7 @@ implements that map, with the paper's (s_i, mu_i) as *named, documented hypothes
   the paper's printed COM (Tables 2-6 with N_i = qbar S C_Ni, S = 17 ft^2/ft [parker]) satisfy
   its own modal equations mu omega_i^2 eta_i = N_i at the Table 7 state (measured per mode:
   18.675, 18.931, 18.263; mean 18.62). *Verified*: the number, recomputed from the printed tables
-  (tests/test_structure_paper_units.py). *Hypothesis*: that the paper's modes are mass-normalised
+  (tests/structure/test_structure_paper_units.py). *Hypothesis*: that the paper's modes are mass-normalised
   up to this common factor. The same evidence fits equally well "unit generalised mass
   (mu = 1) and C_Ni = N_i / qbar with no S" (factor 17.0, 9 % off): the clue fixes S/mu only,
   and the paper gives neither S nor mu.

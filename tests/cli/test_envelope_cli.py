@@ -117,7 +117,7 @@ def test_fpm_envelope_table7_point_equals_jaxhsv_trim(capsys, tmp_path):
     """Physics-based model, 2 x 2 grid with Table 7 (Mach 8, 85,000 ft) in the warm-started
     second Mach row: equal to `jaxhsv trim` there; the paper's section 4 findings hold.
     One altitude per chunk: the (2 Mach x 1 altitude) envelope programs are the ones
-    tests/test_distributed.py compiles, so this test loads them instead of compiling a 2 x 2
+    tests/runtime/test_distributed.py compiles, so this test loads them instead of compiling a 2 x 2
     pair of its own (one more envelope compile in the suite)."""
     out = tmp_path / "fpm.npz"
     rc, so, _ = _run(capsys, ["envelope", "--model", "fpm", "--mach", "7.5", "8",

@@ -1,5 +1,5 @@
 """Smoke tests of the whole jaxhsv.gas public API: names, fields, a reference value each,
-float32. Detailed tests (jit/vmap, gradients, oracles) are in tests/test_gas_*.py."""
+float32. Detailed tests (jit/vmap, gradients, oracles) are in tests/gas/test_gas_*.py."""
 
 import jax.numpy as jnp
 import numpy as np
