@@ -114,6 +114,26 @@ def pytest_runtest_setup(item):
     _current_test["id"] = item.nodeid
 
 
+@pytest.fixture(scope="session")
+def fpm_model():
+    """The physics-based model of the calibrated (default) vehicle, built once per test process
+    and shared by every test that only evaluates it (equinox models are immutable). A test that
+    needs another vehicle, or changes one, builds its own model."""
+    from jaxhsv.models.fpm import PhysicsModel
+    from jaxhsv.vehicle import calibrated_vehicle
+
+    return PhysicsModel(calibrated_vehicle())
+
+
+@pytest.fixture(scope="session")
+def table7_trim(fpm_model):
+    """``fpm_model``'s trim at the paper's Table 7 flight condition (Mach 8, 85,000 ft), once per
+    test process; a trim that does not converge raises (``throw=True``) in every test using it."""
+    from jaxhsv.analysis import trim
+
+    return trim(fpm_model, mach=8.0, altitude=85000.0, throw=True)
+
+
 @pytest.fixture
 def count_traces():
     """``with count_traces("fun") as traces:`` collects one entry per JAX trace of the function

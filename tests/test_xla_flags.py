@@ -185,7 +185,7 @@ def test_bulk_options_reach_the_library_batch_programs(monkeypatch):
         f(jnp.ones(3))
 
 
-def test_bulk_compile_options_for_a_users_jit(monkeypatch):
+def test_bulk_compile_options_for_a_users_jit(monkeypatch, fpm_model):
     """The public helper gives the batched programs' options (or {}), and a user's jit of the
     vmapped FPM forces accepts them with the same numbers as XLA's defaults."""
     import jax
@@ -194,13 +194,11 @@ def test_bulk_compile_options_for_a_users_jit(monkeypatch):
 
     import jaxhsv
     from jaxhsv import _xla
-    from jaxhsv.models.fpm import PhysicsModel
-    from jaxhsv.vehicle import calibrated_vehicle
 
     monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
     monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
     assert jaxhsv.bulk_compile_options() == _xla.BULK_OPTIONS
-    m = PhysicsModel(calibrated_vehicle())
+    m = fpm_model
     V = jnp.array([7800.0, 8000.0])
     args = (V, jnp.full(2, 85000.0), jnp.array([0.01, 0.02]), jnp.zeros(2), jnp.zeros((2, 3)),
             jnp.zeros((2, 3)), jnp.array([0.1, 0.12]), jnp.array([0.5, 0.6]))

@@ -21,8 +21,8 @@ WRT = ("x_cg", "m", "beam.ei")
 
 
 @pytest.fixture(scope="module")
-def sens():
-    return sensitivity(PhysicsModel(calibrated_vehicle()), WRT, **COND)
+def sens(fpm_model):
+    return sensitivity(fpm_model, WRT, **COND)
 
 
 def _outputs(vehicle):
@@ -93,8 +93,8 @@ def test_values_are_the_trim_and_its_modes(sens):
     assert sens.dA.shape == (3, 11, 11) and sens.dB.shape == (3, 11, 2)
 
 
-def test_bad_requests_name_their_cause():
-    m = PhysicsModel(calibrated_vehicle())
+def test_bad_requests_name_their_cause(fpm_model):
+    m = fpm_model
     with pytest.raises(ValueError, match="did you mean x_cg"):
         sensitivity(m, ["x_cgg"], **COND)
     with pytest.raises(ValueError, match=r"zeta\[0\]"):

@@ -26,20 +26,12 @@ N_SMALL = 2500
 
 
 @pytest.fixture(scope="module")
-def fpm():
-    from jaxhsv.models.fpm import PhysicsModel
-    from jaxhsv.vehicle import calibrated_vehicle
-
-    return PhysicsModel(calibrated_vehicle())
-
-
-@pytest.fixture(scope="module")
-def small_db(fpm, tmp_path_factory):
+def small_db(fpm_model, tmp_path_factory):
     from jaxhsv.data import generate_to_file, load_database, table1
 
     design = table1(speed="Ma", mach=(7.7, 9.0), altitude=(80000.0, 90000.0), seed=3)
     path = tmp_path_factory.mktemp("extdb") / "fpm.npz"
-    generate_to_file(fpm, design, N_SMALL, out=path, chunk_size=1250, progress=False)
+    generate_to_file(fpm_model, design, N_SMALL, out=path, chunk_size=1250, progress=False)
     return path, load_database(path)
 
 
@@ -104,10 +96,10 @@ def test_shipped_extended_set():
     assert len(prov["validation"]["records"]["fpm"]) == len(prov["validation"]["points"])
 
 
-def test_extended_com_trims_at_the_fpm_trim(fpm):
+def test_extended_com_trims_at_the_fpm_trim(table7_trim):
     # the extended COM's Table 7 trim within 1 % of the FPM's (alpha, delta_e,
     # phi); the trim-consistency term makes it much closer. The eq. 30 fit is 5-14 % off.
-    t_fpm = trim(fpm, mach=8.0, altitude=85000.0)
+    t_fpm = table7_trim
     com = get_model("fitted-com-extended")
     t_com = trim(com, mach=8.0, altitude=85000.0)
     assert bool(t_fpm.converged) and bool(t_com.converged)
@@ -121,8 +113,8 @@ def test_extended_com_trims_at_the_fpm_trim(fpm):
     assert abs(rec["phi"] - float(t_fpm.phi)) < 1e-4
 
 
-def test_trim_anchors_are_the_fpm_coefficients_at_trim(fpm):
-    anchors, (tr,) = trim_anchors(fpm)
+def test_trim_anchors_are_the_fpm_coefficients_at_trim(fpm_model):
+    anchors, (tr,) = trim_anchors(fpm_model)
     assert anchors["C_L"].shape == (1,)
     assert abs(anchors["alpha"][0] - float(tr.alpha)) == 0.0
     assert anchors["eta_dot1"][0] == 0.0 and anchors["Q"][0] == 0.0

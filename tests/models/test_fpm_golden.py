@@ -30,9 +30,7 @@ import numpy as np
 import pytest
 from _helpers import DATA, TESTS
 
-from jaxhsv.analysis import linearize, trim
-from jaxhsv.models.fpm import PhysicsModel
-from jaxhsv.vehicle import calibrated_vehicle
+from jaxhsv.analysis import linearize
 
 
 OLD = np.load(DATA / "golden_fpm.npz")
@@ -62,13 +60,9 @@ pytestmark = pytest.mark.xdist_group("fpm_golden")  # module fixtures built once
 
 
 @pytest.fixture(scope="module")
-def model():
-    return PhysicsModel(calibrated_vehicle())
-
-
-@pytest.fixture(scope="module")
-def forces(model):
-    fn = jax.jit(jax.vmap(lambda V, h, a, Q, e, ed, d, p: model.forces(V, h, a, Q, e, ed, d, p)))
+def forces(fpm_model):
+    fn = jax.jit(jax.vmap(
+        lambda V, h, a, Q, e, ed, d, p: fpm_model.forces(V, h, a, Q, e, ed, d, p)))
     return fn(*(jnp.asarray(OLD[f"in_{k}"]) for k in INPUTS))
 
 
@@ -108,10 +102,10 @@ def test_forces_match_original_golden(forces):
             assert e <= RTOL, (k, e)
 
 
-def test_table7_trim_and_jacobians_match_golden(model):
-    tr = trim(model, mach=8.0, altitude=85000.0, throw=True)
+def test_table7_trim_and_jacobians_match_golden(fpm_model, table7_trim):
+    tr = table7_trim
     assert rel_err(tr.unknowns, REFINED["trim_unknowns"]) <= RTOL
-    ss = linearize(model, tr)
+    ss = linearize(fpm_model, tr)
     for k in ("A", "B"):
         new, ref = np.asarray(getattr(ss, k)), REFINED[k]
         # entrywise, relative to the entry or to 1e-6 of its row/column scale
@@ -123,11 +117,11 @@ def test_table7_trim_and_jacobians_match_golden(model):
         np.testing.assert_allclose(np.asarray(getattr(tr, k)), new, rtol=1e-12, atol=0)
 
 
-def test_database_matches_golden(model):
+def test_database_matches_golden(fpm_model):
     from jaxhsv.data import design as dsg
     from jaxhsv.data.generate import generate
 
-    db = generate(model, dsg.table1(method="halton", seed=7), 64, chunk_size=64)
+    db = generate(fpm_model, dsg.table1(method="halton", seed=7), 64, chunk_size=64)
     for k, v in db.arrays.items():
         if k == "regime":
             np.testing.assert_array_equal(v, REFINED["db_regime"])

@@ -28,13 +28,13 @@ def vehicle():
 
 
 @pytest.fixture(scope="module")
-def model(vehicle):
-    return PhysicsModel(vehicle)
+def model(fpm_model):
+    return fpm_model  # the calibrated vehicle's model, shared (tests/conftest.py)
 
 
 @pytest.fixture(scope="module")
-def tr(model):
-    return trim(model, mach=8.0, altitude=85000.0, throw=True)
+def tr(table7_trim):
+    return table7_trim  # its trim at Mach 8, 85,000 ft, shared (tests/conftest.py)
 
 
 def test_trim_is_an_equilibrium(model, tr):

@@ -9,8 +9,6 @@
   message naming the residual that failed.
 """
 
-import functools
-
 import numpy as np
 import pytest
 
@@ -24,26 +22,18 @@ from jaxhsv import units  # noqa: E402
 from jaxhsv._results import INVALID  # noqa: E402
 from jaxhsv.analysis import trim  # noqa: E402
 from jaxhsv.dynamics import eom  # noqa: E402
-from jaxhsv.models.fpm import PhysicsModel  # noqa: E402
-from jaxhsv.vehicle import calibrated_vehicle  # noqa: E402
 
 
 BATCH = 16  # one compiled program for every example (fixed shapes)
 
 
-@functools.cache
-def _model():
-    # Built on first use, not at import: every xdist worker imports this module while collecting,
-    # and building the model there would compile the vehicle precompute on each worker at once.
-    return PhysicsModel(calibrated_vehicle())
-
-
-@functools.cache
-def _forces():
-    model = _model()  # concrete: built before the trace below, never inside it
+@pytest.fixture(scope="module")
+def forces(fpm_model):
+    # The shared model (tests/conftest.py), built on first use like every fixture, not at import:
+    # every xdist worker imports this module while collecting.
     return jax.jit(jax.vmap(lambda x: (lambda f: (jnp.concatenate(
         [jnp.stack([f.L, f.D, f.T, f.M]), f.N]), f.regime))(
-        model.forces(x[0], x[1], x[2], x[3], x[4:7], x[7:10], x[10], x[11]))))
+        fpm_model.forces(x[0], x[1], x[2], x[3], x[4:7], x[7:10], x[10], x[11]))))
 
 garbage = st.sampled_from([np.nan, np.inf, -np.inf, 0.0, -1.0, 1e30, -1e30])
 
@@ -65,9 +55,9 @@ point = st.tuples(
 
 @settings(max_examples=40, deadline=None, derandomize=True)
 @given(st.lists(point, min_size=BATCH, max_size=BATCH))
-def test_invalid_points_are_nan_with_a_flag_never_plausible(rows):
+def test_invalid_points_are_nan_with_a_flag_never_plausible(forces, rows):
     x = jnp.asarray(np.array(rows, dtype=float))
-    out, regime = _forces()(x)  # must not raise
+    out, regime = forces(x)  # must not raise
     out, regime = np.asarray(out), np.asarray(regime)
     invalid = (regime & int(INVALID)) != 0
     assert np.all(np.isnan(out[invalid])), "an invalid point returned a number"
@@ -78,11 +68,11 @@ def test_invalid_points_are_nan_with_a_flag_never_plausible(rows):
 
 @settings(max_examples=12, deadline=None, derandomize=True)
 @given(st.floats(7.0, 10.0), st.floats(75000.0, 95000.0))
-def test_trim_converged_means_small_residual_else_a_reason(mach, alt):
-    r = trim(_model(), mach=mach, altitude=alt)
+def test_trim_converged_means_small_residual_else_a_reason(fpm_model, mach, alt):
+    r = trim(fpm_model, mach=mach, altitude=alt)
     if bool(r.converged):
         assert float(r.residual_norm) <= float(r.tol)
-        xdot = np.asarray(eom(_model(), r.x, r.u))
+        xdot = np.asarray(eom(fpm_model, r.x, r.u))
         assert abs(xdot[0]) / units.G0 < 1e-6 and abs(xdot[2]) < 1e-6  # independent check
     else:
         assert int(r.result) != 0

@@ -175,15 +175,13 @@ def test_static_solve_equals_full_trim_and_stored_case_reproduces():
 
 
 @pytest.mark.slow
-def test_figure6_sweep_equals_model_thrust():
+def test_figure6_sweep_equals_model_thrust(fpm_model):
     import jax.numpy as jnp
 
     from jaxhsv.atmosphere import us76
-    from jaxhsv.models.fpm import PhysicsModel
-    from jaxhsv.vehicle import calibrated_vehicle
 
     f6 = _load(_flex.FIGURE6_PHYSICS)
-    model = PhysicsModel(calibrated_vehicle())
+    model = fpm_model
     Phi1 = np.asarray(model.modes.Phi1)
     V = 8.0 * float(us76(85000.0).a)
     for x in (-2.5, 0.0, 2.0):

@@ -91,14 +91,11 @@ def test_trim_json_rigid_model_has_null_flexible_keys(capsys):
     assert d["eta_paper"] is None
 
 
-def test_trim_json_fpm_deflections(capsys):
-    from jaxhsv.models.fpm import PhysicsModel
-    from jaxhsv.vehicle import calibrated_vehicle
-
+def test_trim_json_fpm_deflections(capsys, fpm_model):
     rc = main(["trim", "--mach", "8", "--altitude-ft", "85000", "--json"])
     d = json.loads(capsys.readouterr().out)
     assert rc == 0 and d["converged"]
-    md = PhysicsModel(calibrated_vehicle()).modes
+    md = fpm_model.modes
     eta = np.array(d["eta"])
     # Independent of Modes.dphi: one-sided finite-difference slopes of phi at the two ends.
     h = 1e-4
