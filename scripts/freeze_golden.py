@@ -121,7 +121,7 @@ def main():
     out["B"] = np.asarray(ss.B)
     print(f"linearize: fd rel {float(ss.fd_max_rel_diff):.2e} ({time.perf_counter() - t0:.1f} s)",
           flush=True)
-    design = dsg.table1(method="halton", seed=7)
+    design = dsg.table1(method="halton", seed=7, eta="paper")  # as the golden was frozen
     db = generate(model, design, 64, chunk_size=64)
     for k, v in db.arrays.items():
         out[f"db_{k}"] = np.asarray(v)

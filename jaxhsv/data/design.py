@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import _paper, units
 from ..models._terms import VARIABLES
+from ..structure._paper_units import PAPER_GENERALIZED_MASS
 
 
 METHODS = ("halton", "lhs", "uniform", "grid")
@@ -46,12 +47,47 @@ DEFAULT_FIXED = {
     "eta_dot3": 0.0,
 }
 
-# Paper Table 1 (alpha, delta_e converted to rad); altitude range is ours (Table 1 has none).
-TABLE1 = {
+# Paper Table 1 as printed (alpha, delta_e converted to rad; eta, eta_dot in the *paper's*
+# normalisation); altitude range is ours (Table 1 has none). ``table1(eta="paper")``.
+PAPER_TABLE1 = {
     "V": _paper.TABLE1["V"],
     "h": (70000.0, 100000.0),  # ours: brackets the paper's 85,000 ft trim
     **{k: v for k, v in _paper.TABLE1.items() if k != "V"},
 }
+
+# The elastic coordinates in the model's normalisation (docs/data.md section 1, "eta in the
+# model's normalisation") [ours]. Table 1's eta, eta_dot are the paper's; ours are
+# mass-normalised (docs/contract.md section 5). Converted with ``jaxhsv.structure.eta_from_paper``
+# (reading B: eta = s sqrt(mu) eta_p, mu = PAPER_GENERALIZED_MASS = 18.62, s = -1) Table 1
+# becomes eta1 -1.726...1.295, eta2 -0.1726...0.1295, eta3 -0.01726...0.01295, which misses
+# every physics-model trim's eta3 over the fit envelope (Mach 7.7-9, 80,000-90,000 ft,
+# scripts/fit_com.py; calibrated vehicle: eta3 = 0.0152...0.0213). So each box keeps the
+# converted Table 1 *width* (sqrt(mu) times the printed width; the sign s does not change a
+# width) and is centred on the middle of those trims: eta ``TRIM_ETA_CENTRE``, eta_dot 0 (a trim
+# has no rates). The margin beyond the envelope's trims is then at least 1.43, 0.130, 0.0120 in
+# eta1..3 (95 %, 86 %, 79 % of the box's half-width). Tested: tests/database/test_data_design.py
+# (the widths are eta_from_paper's), tests/models/test_fpm_trim.py (the trims lie inside).
+_PAPER_TO_MODEL = math.sqrt(PAPER_GENERALIZED_MASS)  # |d eta / d eta_p| of eta_from_paper
+#: Middle of the physics model's trim eta over Mach 7.7-9, 80,000-90,000 ft (calibrated vehicle,
+#: a 14 x 11 trim_envelope: eta1 0.3273...0.4770, eta2 -0.1279...-0.0858, eta3 0.0152...0.0213;
+#: the extremes are at the corners (7.7, 90,000 ft) and (9, 80,000 ft)) [ours, rounded].
+TRIM_ETA_CENTRE = (0.402, -0.107, 0.0183)
+
+
+def _model_box(name, centre):
+    lo, hi = _paper.TABLE1[name]
+    half = 0.5 * (hi - lo) * _PAPER_TO_MODEL
+    return (centre - half, centre + half)
+
+
+#: The ``table1()`` preset: Table 1's V, alpha, delta_e, phi; eta and eta_dot in the model's
+#: normalisation (above); altitude [ours].
+TABLE1 = {
+    **PAPER_TABLE1,
+    **{f"eta{i}": _model_box(f"eta{i}", c) for i, c in enumerate(TRIM_ETA_CENTRE, 1)},
+    **{f"eta_dot{i}": _model_box(f"eta_dot{i}", 0.0) for i in (1, 2, 3)},
+}
+ETA_RANGES = ("model", "paper")
 
 _PRIMES = (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53)
 
@@ -314,8 +350,31 @@ def table1(
     method: str = "halton",
     seed: int = 0,
     variables=None,
+    eta: str = "model",
 ) -> Design:
-    """The paper's Table 1 ranges as a design.
+    """The paper's Table 1 ranges as a design, eta and eta_dot in the model's normalisation.
+
+    V, alpha, delta_e and phi are Table 1's. Table 1's eta and eta_dot are in the paper's
+    normalisation, not the model's (mass-normalised, docs/contract.md section 5), so by default
+    (``eta="model"``) they are ``TABLE1``'s: the printed widths converted with
+    ``jaxhsv.structure.eta_from_paper`` (a factor sqrt(18.62) = 4.315, reading B of
+    docs/structure.md "The paper's normalisation of eta"), centred on the physics model's trims
+    over Mach 7.7-9, 80,000-90,000 ft (``TRIM_ETA_CENTRE``; eta_dot on 0):
+
+    ============ ===================== ==========================
+    variable     ``eta="model"``       ``eta="paper"`` (printed)
+    ============ ===================== ==========================
+    eta1         -1.1083 ... 1.9123    -0.3 ... 0.4
+    eta2         -0.2580 ... 0.04403   -0.03 ... 0.04
+    eta3         0.003197 ... 0.03340  -0.003 ... 0.004
+    eta_dot1     -15.103 ... 15.103    -3 ... 4
+    eta_dot2     -1.5103 ... 1.5103    -0.3 ... 0.4
+    eta_dot3     -0.15103 ... 0.15103  -0.03 ... 0.04
+    ============ ===================== ==========================
+
+    (The converted box alone, -1.726...1.295, -0.1726...0.1295, -0.01726...0.01295, misses the
+    trims' eta3 = 0.0152...0.0213; centred, every trim of that envelope is inside with a margin
+    of at least 79 % of the half-width. docs/data.md section 1.)
 
     Args:
         speed: ``"V"`` (Table 1: 7500-11000 ft/s) or ``"Ma"`` (range ``mach``).
@@ -326,12 +385,17 @@ def table1(
         method, seed: see ``Design``.
         variables: optional subset of variable names to sample (others fixed at
             ``DEFAULT_FIXED``).
+        eta: ``"model"`` (default, above) or ``"paper"``: Table 1's eta, eta_dot numbers as
+            printed (``PAPER_TABLE1``), read as the model's eta (what this preset sampled
+            before; it misses every trim of the model).
 
-    Source: paper Table 1 (alpha, delta_e in rad here).
+    Source: paper Table 1 (alpha, delta_e in rad here); the eta, eta_dot boxes are ours.
     """
     if speed not in ("V", "Ma"):
         raise ValueError(f"speed={speed!r} must be 'V' or 'Ma'")
-    rng = dict(TABLE1)
+    if eta not in ETA_RANGES:
+        raise ValueError(f"eta={eta!r} must be one of {list(ETA_RANGES)}")
+    rng = dict(TABLE1 if eta == "model" else PAPER_TABLE1)
     fixed = {}
     if speed == "Ma":
         rng.pop("V")

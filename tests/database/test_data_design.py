@@ -13,8 +13,8 @@ DEG = math.pi / 180
 
 
 def test_table1_ranges_transcribed():
-    # paper Table 1 (alpha, delta_e in degrees in the paper; rad here)
-    r = table1().ranges
+    # paper Table 1 (alpha, delta_e in degrees in the paper; rad here); eta as printed
+    r = table1(eta="paper").ranges
     assert r["V"] == (7500.0, 11000.0)
     np.testing.assert_allclose(r["alpha"], (-5 * DEG, 5 * DEG), rtol=1e-15)
     np.testing.assert_allclose(r["delta_e"], (-10 * DEG, 10 * DEG), rtol=1e-15)
@@ -23,6 +23,36 @@ def test_table1_ranges_transcribed():
     assert r["eta_dot1"] == (-3.0, 4.0) and r["eta_dot2"] == (-0.3, 0.4)
     assert r["eta_dot3"] == (-0.03, 0.04)
     assert r["h"] == (70000.0, 100000.0)
+    # the default differs from it in eta, eta_dot only
+    m = table1().ranges
+    assert {k: v for k, v in m.items() if not k.startswith("eta")} == {
+        k: v for k, v in r.items() if not k.startswith("eta")}
+    with pytest.raises(ValueError, match="eta='mass'"):
+        table1(eta="mass")
+
+
+def test_table1_eta_in_model_normalisation():
+    # the default eta, eta_dot boxes: Table 1's printed box converted by eta_from_paper (its
+    # width; the conversion's sign flips lo and hi), centred on TRIM_ETA_CENTRE (eta_dot on 0)
+    from jaxhsv.data.design import TRIM_ETA_CENTRE
+    from jaxhsv.structure import eta_from_paper
+
+    m, p = table1().ranges, table1(eta="paper").ranges
+    for q, centres in (("eta", TRIM_ETA_CENTRE), ("eta_dot", (0.0, 0.0, 0.0))):
+        lo_p = np.array([p[f"{q}{i}"][0] for i in (1, 2, 3)])
+        hi_p = np.array([p[f"{q}{i}"][1] for i in (1, 2, 3)])
+        conv = np.sort(np.stack([np.asarray(eta_from_paper(lo_p)),
+                                 np.asarray(eta_from_paper(hi_p))]), axis=0)
+        width = conv[1] - conv[0]
+        np.testing.assert_allclose(width, 4.3151 * (hi_p - lo_p), rtol=1e-4)  # sqrt(18.62)
+        for i in range(3):
+            lo, hi = m[f"{q}{i + 1}"]
+            np.testing.assert_allclose(hi - lo, width[i], rtol=1e-13)
+            np.testing.assert_allclose(0.5 * (lo + hi), centres[i], rtol=1e-13, atol=1e-15)
+    # the converted box itself misses the model's trim eta3 at Table 7 (about 0.0174); the
+    # centred one holds it
+    assert np.max(np.asarray(eta_from_paper(np.array([[0, 0, -0.003], [0, 0, 0.004]])))) < 0.0174
+    assert m["eta3"][0] < 0.0174 < m["eta3"][1]
     d = table1(speed="Ma", mach=(7.0, 9.0), altitude=85000.0)
     assert "Ma" in d.names and "V" not in d.names and "h" not in d.names
     assert d.fixed_values["h"] == 85000.0 and "V" not in d.fixed_values

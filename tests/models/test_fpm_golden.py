@@ -121,7 +121,9 @@ def test_database_matches_golden(fpm_model):
     from jaxhsv.data import design as dsg
     from jaxhsv.data.generate import generate
 
-    db = generate(fpm_model, dsg.table1(method="halton", seed=7), 64, chunk_size=64)
+    # the golden file was frozen with the Table 1 eta numbers as printed (eta="paper")
+    design = dsg.table1(method="halton", seed=7, eta="paper")
+    db = generate(fpm_model, design, 64, chunk_size=64)
     for k, v in db.arrays.items():
         if k == "regime":
             np.testing.assert_array_equal(v, REFINED["db_regime"])

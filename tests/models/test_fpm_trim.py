@@ -151,3 +151,24 @@ def test_rollout_gradient_through_diffeqsolve_equals_the_scan(vehicle, tr):
     adj = diffrax.RecursiveCheckpointAdjoint(checkpoints=30)
     cost_ode, _ = _rollout_cost(vehicle, tr, adjoint=adj)
     np.testing.assert_allclose(jax.jit(jax.grad(cost_ode))(th), g, rtol=1e-9)
+
+
+def test_table1_eta_box_holds_the_envelope_trims(model, tr):
+    # the table1() preset's eta box (docs/data.md section 1) holds the physics model's trim eta
+    # at Table 7 and at the corners of the fit envelope (Mach 7.7-9, 80,000-90,000 ft; over a
+    # 14 x 11 grid of it the extremes of every eta_i are at corners), with at least 3/4 of the
+    # half-width to spare (79 % for eta3 with the calibrated vehicle); the
+    # Table 1 numbers as printed (eta="paper") hold none of them
+    from jaxhsv.data import table1
+
+    box, printed = table1().ranges, table1(eta="paper").ranges
+    trims = [tr] + [trim(model, mach=ma, altitude=h) for ma in (7.7, 9.0)
+                    for h in (80000.0, 90000.0)]
+    for r in trims:
+        assert bool(r.converged)
+        eta = np.asarray(r.eta)
+        for i, e in enumerate(eta, 1):
+            lo, hi = box[f"eta{i}"]
+            assert lo + 0.5 * 0.75 * (hi - lo) <= e <= hi - 0.5 * 0.75 * (hi - lo), (i, e)
+        assert any(not printed[f"eta{i}"][0] <= e <= printed[f"eta{i}"][1]
+                   for i, e in enumerate(eta, 1))
