@@ -19,9 +19,9 @@ Run: ``python -m benchmarks.run --only compile`` (or ``python -m benchmarks.benc
 only, printed, not saved).
 Each program is a separate child process (``--child NAME``) so its peak RSS and its cold compile
 are its own. The point programs (`POINT`) are compiled with the options the library gives them
-(``jaxhsv._xla.point_options``: LLVM O0 on CPU). Three pairs do the same work two ways in the same
+(``jaxhsv._compile.xla.point_options``: LLVM O0 on CPU). Three pairs do the same work two ways in the same
 run: ``jacfwd_forces`` (``jax.jacfwd``) and ``jac_columns_forces`` (the library's
-``jaxhsv._ad.jacfwd_columns``); ``forces`` / ``forces_o2`` and ``linearize`` / ``linearize_o2``
+``jaxhsv._compile.ad.jacfwd_columns``); ``forces`` / ``forces_o2`` and ``linearize`` / ``linearize_o2``
 (the point options against XLA's defaults). Current results: docs/performance.md, generated
 from ``benchmarks/results/compile.json`` by ``python -m benchmarks.docs``.
 """
@@ -38,7 +38,7 @@ PROGRAMS = ("forces", "forces_o2", "jacfwd_forces", "jac_columns_forces", "trim"
             "rollout_200_grad_fast", "database_chunk")
 
 #: The point programs (one flight condition) that the library compiles with
-#: ``jaxhsv._xla.point_options`` (LLVM O0 on CPU); ``*_o2`` are the same programs at XLA's default
+#: ``jaxhsv._compile.xla.point_options`` (LLVM O0 on CPU); ``*_o2`` are the same programs at XLA's default
 #: options, the same-run baseline of that choice.
 POINT = ("forces", "jacfwd_forces", "jac_columns_forces", "trim", "linearize")
 
@@ -83,9 +83,9 @@ def _programs(name):
         return _jit(forces, name), pt, 1
     if name in ("jacfwd_forces", "jac_columns_forces"):
         # the same Jacobian two ways: jax.jacfwd (vmapped tangents) and the library's
-        # jaxhsv._ad.jacfwd_columns (one column per lax.map iteration), which the trim and
+        # jaxhsv._compile.ad.jacfwd_columns (one column per lax.map iteration), which the trim and
         # linearize kernel uses
-        from jaxhsv._ad import jacfwd_columns
+        from jaxhsv._compile.ad import jacfwd_columns
 
         jac = jax.jacfwd if name == "jacfwd_forces" else lambda g: lambda z: jacfwd_columns(g, z)
 
@@ -222,10 +222,10 @@ def _peak_rss_mb(resource):
 
 def _jit(f, name):
     """``jax.jit(f)`` with the compiler options the library gives this program: a point
-    program's (``jaxhsv._xla.point_options``) for the names in `POINT`, XLA's defaults else."""
+    program's (``jaxhsv._compile.xla.point_options``) for the names in `POINT`, XLA's defaults else."""
     import jax
 
-    from jaxhsv._xla import point_jit_kwargs
+    from jaxhsv._compile.xla import point_jit_kwargs
 
     return jax.jit(f, **(point_jit_kwargs() if name in POINT else {}))
 
@@ -348,8 +348,8 @@ def run(quick: bool = False, programs=None):
             row["meets_target"] = bool(row["meets_target"]
                                        and row["ratio_to_forward"] <= GRAD_RATIO_TARGET)
         row["load_avg_1min"] = os.getloadavg()[0]
-        row["xla_flags"] = "jaxhsv default (jaxhsv._xla.FLAGS)"
-        row["compiler_options"] = ("point program: jaxhsv._xla.POINT_OPTIONS" if name in POINT
+        row["xla_flags"] = "jaxhsv default (jaxhsv._compile.xla.FLAGS)"
+        row["compiler_options"] = ("point program: jaxhsv._compile.xla.POINT_OPTIONS" if name in POINT
                                    else "XLA default")
         rows.append(row)
         ratio = (f"  {row['ratio_to_forward']:.2f}x the forward ({row['forward_run_s'] * 1e3:.1f} ms,"

@@ -13,7 +13,7 @@ hold.
 Two ways to batch, both timed: ``fpm_<dtype>_n<N>`` is one ``jit(vmap(forces))`` program over
 10^5-point arrays (the 10^6 batch as ten such calls), ``fpm_chunked_<dtype>_n<N>`` is
 ``jit(jaxhsv.chunked_vmap(forces))`` over the whole batch (the same vmap in chunks of
-``chunked_vmap``'s default size inside one program; jaxhsv._batch explains why it is faster).
+``chunked_vmap``'s default size inside one program; jaxhsv._compile.batch explains why it is faster).
 """
 
 import time
@@ -61,8 +61,8 @@ def run(quick: bool = False):
     import jax.numpy as jnp
 
     from jaxhsv import chunked_vmap
-    from jaxhsv._batch import DEFAULT_CHUNK
-    from jaxhsv._results import INVALID
+    from jaxhsv._compile.batch import DEFAULT_CHUNK
+    from jaxhsv._contracts.results import INVALID
     from jaxhsv.models.fpm import PhysicsModel
     from jaxhsv.vehicle import literature_vehicle
 

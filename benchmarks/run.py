@@ -13,7 +13,7 @@ import sys
 
 os.environ.setdefault("JAX_ENABLE_X64", "1")
 
-# jaxhsv before anything starts a JAX backend: its process-wide XLA flags (jaxhsv._xla) are
+# jaxhsv before anything starts a JAX backend: its process-wide XLA flags (jaxhsv._compile.xla) are
 # applied at import and only before the backend starts, which `machine_info` does (jax.devices).
 # Imported later, the in-process rows would run without the flags a user who imports jaxhsv
 # first gets.

@@ -48,9 +48,9 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np  # noqa: E402
 import scipy.optimize  # noqa: E402
 
-from jaxhsv._io import atomic_write_text  # noqa: E402
 from jaxhsv.analysis import classify_modes, linearize, sensitivity, trim  # noqa: E402
 from jaxhsv.models.fpm import PhysicsModel  # noqa: E402
+from jaxhsv.runtime._io import atomic_write_text  # noqa: E402
 from jaxhsv.units import RAD  # noqa: E402
 from jaxhsv.vehicle import PARAMETERS, apply_overrides, calibrated_vehicle  # noqa: E402
 

@@ -15,10 +15,10 @@ Sub-packages: ``atmosphere``, ``gas``, ``structure``, ``vehicle``, ``aero``, ``p
 
 __version__ = "0.1.0"
 
-from . import _xla
+from ._compile import xla as _xla
 
 
-_xla.apply()  # before anything can start a JAX backend; see jaxhsv/_xla.py (opt out: JAXHSV_XLA_FLAGS=0)
+_xla.apply()  # before anything can start a JAX backend; see jaxhsv/_compile/xla.py (opt out: JAXHSV_XLA_FLAGS=0)
 
 from . import (
     analysis as analysis,
@@ -33,14 +33,14 @@ from . import (
     units as units,
     vehicle as vehicle,
 )
-from ._batch import chunked_vmap as chunked_vmap
-from ._cache import enable_compilation_cache as enable_compilation_cache
-from ._results import Regime as Regime, describe as describe, is_valid as is_valid
-from ._xla import (  # noqa: E402
+from ._compile.batch import chunked_vmap as chunked_vmap
+from ._compile.cache import enable_compilation_cache as enable_compilation_cache
+from ._compile.xla import (  # noqa: E402
     bulk_compile_options as bulk_compile_options,
     compile_flags_applied as compile_flags_applied,
     fast_compile_options as fast_compile_options,
 )
+from ._contracts.results import Regime as Regime, describe as describe, is_valid as is_valid
 from .analysis import (
     StateSpace as StateSpace,
     SweepResult as SweepResult,

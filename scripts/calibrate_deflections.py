@@ -70,7 +70,7 @@ import numpy as np  # noqa: E402
 import optax  # noqa: E402
 
 import jaxhsv  # noqa: E402
-from jaxhsv import _paper  # noqa: E402
+from jaxhsv import paper as _paper  # noqa: E402
 from jaxhsv.analysis import trim  # noqa: E402
 from jaxhsv.atmosphere import us76  # noqa: E402
 from jaxhsv.models.fpm import PhysicsModel  # noqa: E402

@@ -55,7 +55,7 @@ import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jaxhsv import _paper  # noqa: E402
+from jaxhsv import paper as _paper  # noqa: E402
 
 
 DEG = np.pi / 180

@@ -17,7 +17,7 @@ import itertools
 
 import numpy as np
 
-from jaxhsv import _paper, units
+from jaxhsv import paper as _paper, units
 from jaxhsv.atmosphere import us76
 from jaxhsv.models import _terms
 from jaxhsv.models.com import (

@@ -37,7 +37,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxhsv  # noqa: E402
-from jaxhsv import _paper  # noqa: E402
+from jaxhsv import paper as _paper  # noqa: E402
 from jaxhsv.atmosphere import us76  # noqa: E402
 from jaxhsv.propulsion import scramjet_engine  # noqa: E402
 from jaxhsv.vehicle import A_N_QUOTED, calibrated_vehicle  # noqa: E402

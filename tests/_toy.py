@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxhsv._results import Regime
+from jaxhsv._contracts.results import Regime
 from jaxhsv.models.base import AbstractModel, Forces
 
 

@@ -20,7 +20,7 @@ else:
 
 # LLVM O0 for every program the suite compiles: most of XLA:CPU's compile time is
 # LLVM optimising the fused kernels, and the suite is compile-bound. The library already compiles
-# its point programs this way (jaxhsv._xla.point_options); this extends it to the tests' own
+# its point programs this way (jaxhsv._compile.xla.point_options); this extends it to the tests' own
 # jits, the vmapped and batched programs and the CLI subprocesses (they inherit XLA_FLAGS). The
 # numbers agree with the default level to rounding (jaxhsv trim: 6e-15 relative);
 # tests/test_fpm_golden.py::test_golden_at_default_optimisation_level checks the goldens in a
@@ -28,7 +28,7 @@ else:
 # (and with the fusion emitters, below).
 # Likewise XLA:CPU's classic kernel emitter, which jaxhsv gives only its point programs and its
 # own batched physics-model programs (about half the compile time, slower vectorised kernels:
-# jaxhsv/_xla.py).
+# jaxhsv/_compile/xla.py).
 _SUITE_FLAGS = {"xla_backend_optimization_level": "--xla_backend_optimization_level=0",
                 "xla_cpu_use_fusion_emitters": "--xla_cpu_use_fusion_emitters=false"}
 if os.environ.get("JAXHSV_TEST_OPT_LEVEL", "0") != "default":

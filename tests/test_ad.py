@@ -1,4 +1,4 @@
-"""jaxhsv._ad.jacfwd_columns: the forward-mode Jacobian one column per loop iteration
+"""jaxhsv._compile.ad.jacfwd_columns: the forward-mode Jacobian one column per loop iteration
 equals jax.jacfwd, and composes with jit, vmap, forward and reverse mode."""
 
 import jax
@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxhsv._ad import jacfwd_columns
+from jaxhsv._compile.ad import jacfwd_columns
 
 
 def f(z):

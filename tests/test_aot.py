@@ -1,4 +1,4 @@
-"""The on-disk program store (jaxhsv._aot): same numbers, no retrace, safe keys."""
+"""The on-disk program store (jaxhsv._compile.aot): same numbers, no retrace, safe keys."""
 
 import os
 import subprocess
@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxhsv import _aot
+from jaxhsv._compile import aot as _aot
 from jaxhsv.dynamics._eom import eom_jacobian
 from jaxhsv.models.registry import get_model
 
@@ -105,7 +105,7 @@ def test_second_process_does_not_trace_the_model(tmp_path):
         import os, sys
         os.environ["JAX_ENABLE_X64"] = "1"
         import jax, jax.numpy as jnp, numpy as np
-        from jaxhsv import _aot
+        from jaxhsv._compile import aot as _aot
         _aot.enable({str(tmp_path)!r})
         from jaxhsv.models import parker
         from jaxhsv.models.registry import get_model

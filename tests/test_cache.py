@@ -8,8 +8,9 @@ import warnings
 import jax
 import pytest
 
-from jaxhsv import _aot, enable_compilation_cache
-from jaxhsv._cache import trusted_dir
+from jaxhsv import enable_compilation_cache
+from jaxhsv._compile import aot as _aot
+from jaxhsv._compile.cache import trusted_dir
 
 
 @pytest.fixture

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from _helpers import ROOT
 
-from jaxhsv._deps import MissingDependencyError, dependency_error, install_hint
 from jaxhsv.analysis import StateSpace, to_python_control
 from jaxhsv.cli import main
 from jaxhsv.models import registry
+from jaxhsv.runtime._deps import MissingDependencyError, dependency_error, install_hint
 
 
 def _tiny_state_space():
@@ -84,7 +84,7 @@ def test_dependency_error_kinds():
 def test_every_third_party_import_is_declared():
     """Every package the library imports (at module level or inside a function) is in
     pyproject.toml's ``dependencies``, or in an optional extra and imported through
-    ``jaxhsv._deps.require`` (so a missing one is named). A static check: jax itself pulls
+    ``jaxhsv.runtime._deps.require`` (so a missing one is named). A static check: jax itself pulls
     scipy in, so a fresh install (tests/test_install.py) would not notice scipy undeclared."""
     import ast
     import re

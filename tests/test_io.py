@@ -1,7 +1,7 @@
 import os
 import stat
 
-from jaxhsv._io import atomic_write_text
+from jaxhsv.runtime._io import atomic_write_text
 
 
 def test_atomic_write_is_complete_and_world_readable(tmp_path):

@@ -1,9 +1,9 @@
-"""The paper's numbers live once, in jaxhsv._paper, and every module that quotes them uses that copy."""
+"""The paper's numbers live once, in jaxhsv.paper, and every module that quotes them uses that copy."""
 
 import importlib
 import math
 
-from jaxhsv import _paper
+from jaxhsv import paper as _paper
 
 
 def test_values_as_printed():

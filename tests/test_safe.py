@@ -2,8 +2,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxhsv import _results
-from jaxhsv._safe import safe_arcsin, safe_div, safe_log, safe_sqrt
+from jaxhsv._contracts import results as _results
+from jaxhsv._contracts.safe import safe_arcsin, safe_div, safe_log, safe_sqrt
 
 
 def test_safe_sqrt_grad_finite_at_zero():
@@ -36,7 +36,7 @@ def test_regime_describe_and_validity():
 
 
 def test_pos_pow_matches_power_and_its_gradient():
-    from jaxhsv._safe import pos_pow
+    from jaxhsv._contracts.safe import pos_pow
 
     x = jnp.asarray(np.geomspace(1.0, 1e4, 257))
     for c in (-2.584, 0.4 / 1.4, 3.5):
@@ -48,7 +48,7 @@ def test_pos_pow_matches_power_and_its_gradient():
 
 
 def test_materialise_is_the_identity_with_identity_derivative():
-    from jaxhsv._fusion import materialise
+    from jaxhsv._compile.fusion import materialise
 
     # (subnormals left out: XLA:CPU may flush them to zero in this kernel as in any other)
     x = jnp.asarray([1.5, -0.0, np.inf, -np.inf, np.nan, 3e-308, -1.7e308])
@@ -75,7 +75,7 @@ def test_materialise_is_a_kernel_boundary_in_optimised_hlo():
     """The reason materialise exists: XLA must compute a cheap chain once and store it instead
     of fusing (recomputing) it into each consumer, batched or not. A canary for XLA upgrades
     that fold it away."""
-    from jaxhsv._fusion import materialise
+    from jaxhsv._compile.fusion import materialise
 
     def kernels(mat, batched):
         def g(x):

@@ -2,7 +2,7 @@ import jax
 import numpy as np
 import pytest
 
-from jaxhsv._validate import check_finite, check_range, check_shape
+from jaxhsv._contracts.validate import check_finite, check_range, check_shape
 
 
 def test_check_range_message_names_argument_value_and_range():

@@ -1,4 +1,4 @@
-"""jaxhsv._xla: the compile flag is applied only when it is safe and wanted."""
+"""jaxhsv._compile.xla: the compile flag is applied only when it is safe and wanted."""
 
 import importlib
 
@@ -7,7 +7,7 @@ import pytest
 
 @pytest.fixture
 def xla(monkeypatch):
-    mod = importlib.import_module("jaxhsv._xla")
+    mod = importlib.import_module("jaxhsv._compile.xla")
     monkeypatch.setattr(mod, "_applied", False)
     monkeypatch.setattr(mod, "_backend_initialised", lambda: False)
     monkeypatch.setattr(mod, "_jaxlib_version", lambda: mod.TESTED_JAXLIB[0])
@@ -75,9 +75,9 @@ def test_applied_in_the_test_process():
 
     import jaxhsv
 
-    if jaxhsv._xla._jaxlib_version() in jaxhsv._xla.TESTED_JAXLIB and os.environ.get(
+    if jaxhsv._compile.xla._jaxlib_version() in jaxhsv._compile.xla.TESTED_JAXLIB and os.environ.get(
             "JAXHSV_XLA_FLAGS", "1") not in ("0", "off", "false"):
-        for flag in jaxhsv._xla.FLAGS:
+        for flag in jaxhsv._compile.xla.FLAGS:
             assert flag in os.environ.get("XLA_FLAGS", "")
 
 
@@ -85,7 +85,7 @@ def test_applied_in_the_test_process():
 
 
 def test_point_options_on_cpu_and_opt_out(monkeypatch):
-    from jaxhsv import _xla
+    from jaxhsv._compile import xla as _xla
 
     monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
     monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
@@ -102,8 +102,8 @@ def test_point_program_is_compiled_with_the_options(monkeypatch):
     """The options reach XLA: an option XLA does not know makes the compile fail."""
     import jax.numpy as jnp
 
-    from jaxhsv import _xla
-    from jaxhsv._jit import top_jit
+    from jaxhsv._compile import xla as _xla
+    from jaxhsv._compile.jit import top_jit
 
     monkeypatch.setattr(_xla, "point_options", lambda: {"xla_no_such_option_jaxhsv": 1})
 
@@ -122,7 +122,7 @@ def test_point_program_inside_a_trace_with_concrete_arguments():
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxhsv._jit import top_filter_jit
+    from jaxhsv._compile.jit import top_filter_jit
 
     @top_filter_jit(point=True)
     def g(x):
@@ -140,7 +140,7 @@ def test_fast_compile_options_for_a_users_jit(monkeypatch):
     import jax.numpy as jnp
 
     import jaxhsv
-    from jaxhsv import _xla
+    from jaxhsv._compile import xla as _xla
 
     monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
     monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
@@ -156,7 +156,7 @@ def test_top_level_detection():
     point programs silently lose their options, so this fails then."""
     import jax
 
-    from jaxhsv._jit import _at_top_level
+    from jaxhsv._compile.jit import _at_top_level
 
     assert _at_top_level()
     seen = []
@@ -170,7 +170,7 @@ def test_bulk_options_reach_the_library_batch_programs(monkeypatch):
     compiled with them (an option XLA does not know makes its compile fail)."""
     import jax.numpy as jnp
 
-    from jaxhsv import _aot, _xla
+    from jaxhsv._compile import aot as _aot, xla as _xla
 
     monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
     monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
@@ -193,7 +193,7 @@ def test_bulk_compile_options_for_a_users_jit(monkeypatch, fpm_model):
     import numpy as np
 
     import jaxhsv
-    from jaxhsv import _xla
+    from jaxhsv._compile import xla as _xla
 
     monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
     monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)

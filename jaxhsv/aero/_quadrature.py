@@ -16,7 +16,7 @@ import functools
 import jax.numpy as jnp
 import numpy as np
 
-from .._safe import double_where
+from .._contracts.safe import double_where
 
 
 @functools.cache

@@ -11,7 +11,7 @@ import math
 import jax.numpy as jnp
 
 from .. import units
-from .._safe import double_where, pos_pow
+from .._contracts.safe import double_where, pos_pow
 
 
 def eckert_temperature(T_e, M_e, T_w):

@@ -28,10 +28,10 @@ import zipfile
 import jax
 import numpy as np
 
-from .._io import atomic_path
-from .._validate import check_range
+from .._contracts.validate import check_range
 from ..dynamics._eom import INPUTS, state_names
 from ..models.base import AbstractModel
+from ..runtime._io import atomic_path
 from ..units import RAD
 from ._linear import OUTPUTS, StateSpace, _output_matrix, classify_modes, poles, transmission_zeros
 from ._trim import _TRIM_MESSAGES, TrimBounds, TrimCode, TrimResult, trim_envelope
@@ -62,7 +62,7 @@ _UNITS = {
     "D": "-",
     "poles": "1/s",
     "result": "jaxhsv.analysis.TrimCode",
-    "regime": "jaxhsv._results.Regime bit flags",
+    "regime": "jaxhsv._contracts.results.Regime bit flags",
 }
 
 

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._validate import is_concrete
+from .._contracts.validate import is_concrete
 from ..dynamics._eom import INPUTS, eom, eom_jacobian_jit, state_names
 from ..models.base import AbstractModel
 from ._trim import TrimResult, trimmed_with
@@ -414,7 +414,7 @@ def to_python_control(ss: StateSpace):
         ImportError: if python-control is not installed; the message names the package and
             the install line (``pip install 'jaxhsv[control]'``).
     """
-    from .._deps import require
+    from ..runtime._deps import require
 
     control = require("control", "to_python_control (python-control)")
     return control.ss(np.asarray(ss.A, float), np.asarray(ss.B, float),

@@ -40,8 +40,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _aot
-from .._validate import is_concrete
+from .._compile import aot as _aot
+from .._contracts.validate import is_concrete
 from ..dynamics._eom import eom_jacobian
 from ..units import RAD
 from ._linear import StateSpace, _output_matrix, classify_modes, sort_roots

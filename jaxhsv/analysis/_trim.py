@@ -34,17 +34,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _aot
-from .._ad import jacfwd_columns
-from .._jit import point_filter_jit, point_jit, top_filter_jit
-from .._results import (
+from .._compile import aot as _aot
+from .._compile.ad import jacfwd_columns
+from .._compile.jit import point_filter_jit, point_jit, top_filter_jit
+from .._contracts.results import (
     INVALID,
     Regime,
     describe as describe_regime,
     explain as explain_regime,
     range_explanations,
 )
-from .._validate import check_range, check_shape, is_concrete
+from .._contracts.validate import check_range, check_shape, is_concrete
 from ..dynamics._eom import eom_and_forces, eom_jacobian
 from ..models.base import AbstractModel
 from ..units import DEG, RAD
@@ -250,7 +250,7 @@ class TrimResult(eqx.Module):
     def outside_ranges(self, model=None) -> list[dict]:
         """The variables of an unbatched trim outside the ranges its regime flags name (the
         paper's Table 1; a curve-fit ``model``'s fit ranges): ``[{"variable", "value",
-        "range", "unit", "source"}]``, angles in degrees (``jaxhsv._results.outside_ranges``).
+        "range", "unit", "source"}]``, angles in degrees (``jaxhsv._contracts.results.outside_ranges``).
         """
         return range_explanations(int(self.regime), self._range_values(), _fit_ranges(model))
 
@@ -675,7 +675,7 @@ def trimmed_with(result, model) -> bool:
     return len(leaves) == len(mine) and all(a is b for a, b in zip(leaves, mine))
 
 
-# The eager trim's small programs are point programs (jaxhsv._xla.point_options).
+# The eager trim's small programs are point programs (jaxhsv._compile.xla.point_options).
 _start_jit = point_filter_jit(_start)
 _update_jit = point_filter_jit(
     lambda model, V, s, kernel, p, lo, hi, max_steps, newton: _loop_update(
@@ -844,7 +844,7 @@ def _envelope_core_impl(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, 
     return res
 
 
-# The envelope's programs go through the on-disk program store (jaxhsv._aot) like the trim's
+# The envelope's programs go through the on-disk program store (jaxhsv._compile.aot) like the trim's
 # kernel: a warm process (a later CLI call, or every process of a multi-process run, whose
 # non-zero ranks never read JAX's persistent cache on CPU) loads the exported program instead
 # of tracing the vmapped trim again (most of a warm `jaxhsv envelope --model fpm` otherwise).

@@ -18,10 +18,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from .._jit import top_jit
-from .._results import Regime
-from .._safe import double_where
-from .._validate import check_finite, check_range
+from .._compile.jit import top_jit
+from .._contracts.results import Regime
+from .._contracts.safe import double_where
+from .._contracts.validate import check_finite, check_range
 
 
 # --- US76 constants (NOAA-S/T 76-1562, section 1.2) ---------------------------------------------

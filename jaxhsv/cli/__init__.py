@@ -38,7 +38,7 @@ def _configure_jax():
     from jaxhsv import enable_compilation_cache
 
     # Every program is cached, however small (a CLI call runs dozens of small ones), and the
-    # model's kernels are stored as exported programs beside them (jaxhsv/_cache.py).
+    # model's kernels are stored as exported programs beside them (jaxhsv/_compile/cache.py).
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         enable_compilation_cache()
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
         print(f"jaxhsv {args.command}: error: {what}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except ImportError as exc:  # a missing package: its name and install line, no traceback
-        from .._deps import MissingDependencyError
+        from ..runtime._deps import MissingDependencyError
 
         if not isinstance(exc, MissingDependencyError):
             raise

@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from .._io import atomic_write_text as atomic_write_text
+from ..runtime._io import atomic_write_text as atomic_write_text
 
 
 def to_jsonable(obj):

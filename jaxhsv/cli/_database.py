@@ -128,7 +128,7 @@ def _run(args):
         if args.method:
             design = design.replace(method=args.method)
     else:
-        from .._validate import check_range
+        from .._contracts.validate import check_range
 
         alt = args.altitude[0] if len(args.altitude) == 1 else tuple(args.altitude[:2])
         if len(args.altitude) > 2:

@@ -93,7 +93,7 @@ def add_parser(subparsers):
 def _axis(flag, lo, hi, n, vmin, vmin_open, vmax, unit=""):
     import numpy as np
 
-    from .._validate import check_range
+    from .._contracts.validate import check_range
 
     if n < 1:
         raise ValueError(f"--grid: {n} {flag} values requested; give at least 1")

@@ -37,8 +37,8 @@ def compute(args):
     import jax.numpy as jnp
 
     from .. import units
-    from .._results import explain, names, range_explanations
-    from .._validate import check_finite, check_range
+    from .._contracts.results import explain, names, range_explanations
+    from .._contracts.validate import check_finite, check_range
     from ..atmosphere import H_MAX_FT, H_MIN_FT, us76
     from ..models._breakdown import ENGINE_KEYS, LOAD_CATEGORIES, STATION_KEYS, SURFACE_NAMES
     from ..models.fpm import physics_forces

@@ -212,8 +212,8 @@ def run(args):
 
     import jax.numpy as jnp
 
-    from .._results import explain, range_explanations
-    from .._validate import check_finite, check_range
+    from .._contracts.results import explain, range_explanations
+    from .._contracts.validate import check_finite, check_range
     from ..dynamics import SimCode, describe_sim, doublet_input, simulate, step_input
 
     check_range("--duration", args.duration, 0.0, None, lo_open=True, unit="s")

@@ -55,7 +55,7 @@ def parse_guess(text):
 
 def check_condition_args(args):
     """ValueError for a bad flight condition or trim option, before any model is built."""
-    from .._validate import check_range
+    from .._contracts.validate import check_range
     from ..atmosphere import H_MAX_FT, H_MIN_FT
 
     if args.mach is not None:

@@ -224,7 +224,7 @@ def _write_npz(path, samples, nominal, smp, record, failures):
 
     import jaxhsv
 
-    from .._io import atomic_path
+    from ..runtime._io import atomic_path
 
     arrays = samples.arrays()
     data = {

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .. import _paper, units
+from .. import paper as _paper, units
 from ..models._terms import VARIABLES
 from ..structure._paper_units import PAPER_GENERALIZED_MASS
 

@@ -300,7 +300,7 @@ class _Runner:
             m = eqx.combine(params, static)
             return jax.vmap(lambda p: _point_outputs(m, p, speed_var, S, c, zT))(pts)
 
-        from .._xla import jit_kwargs
+        from .._compile.xla import jit_kwargs
 
         self._jit = jax.jit(
             chunk_fn, in_shardings=(self.repl, self.batch), out_shardings=self.batch,
@@ -345,7 +345,7 @@ class _Runner:
 
 
 def _n_invalid(arrs: dict) -> int:
-    from .._results import INVALID
+    from .._contracts.results import INVALID
 
     ok = (arrs["regime"] & int(INVALID)) == 0
     for k, a in arrs.items():

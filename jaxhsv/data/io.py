@@ -31,7 +31,7 @@ import zipfile
 
 import numpy as np
 
-from .._io import atomic_write_text as atomic_write_text, make_readable
+from ..runtime._io import atomic_write_text as atomic_write_text, make_readable
 
 
 FORMAT = "jaxhsv-database"
@@ -60,7 +60,7 @@ UNITS = {
     "N2": "lbf*ft/ft per ft*slug^0.5",
     "N3": "lbf*ft/ft per ft*slug^0.5",
     "qbar": "lbf/ft^2",
-    "regime": "jaxhsv._results.Regime bit flags",
+    "regime": "jaxhsv._contracts.results.Regime bit flags",
     "C_L": "-",
     "C_D": "-",
     "C_T": "-",
@@ -199,7 +199,7 @@ class Database:
     @property
     def valid(self) -> np.ndarray:
         """True where the sample is usable: regime has no INVALID flag and outputs are finite."""
-        from .._results import INVALID
+        from .._contracts.results import INVALID
 
         ok = (np.asarray(self.arrays["regime"]) & int(INVALID)) == 0
         for k, a in self.arrays.items():

@@ -8,9 +8,9 @@ constant g, written once for any ``AbstractModel`` (the physics-based model or a
 import jax
 import jax.numpy as jnp
 
-from .. import _aot
-from .._ad import jacfwd_columns
-from .._jit import point_filter_jit
+from .._compile import aot as _aot
+from .._compile.ad import jacfwd_columns
+from .._compile.jit import point_filter_jit
 from ..models.base import AbstractModel, Forces
 
 
@@ -140,7 +140,7 @@ eom_jit = point_filter_jit(eom)
 def eom_jacobian(model: AbstractModel, x, u):
     """State derivative and its Jacobians from one trace of the model (the shared kernel).
 
-    ``jaxhsv._ad.jacfwd_columns(..., has_aux=True)`` (forward mode, one column per loop
+    ``jaxhsv._compile.ad.jacfwd_columns(..., has_aux=True)`` (forward mode, one column per loop
     iteration; the same numbers as ``jax.jacfwd`` to rounding, compiled in less than half the
     time) returns the value as auxiliary output of the same forward pass, so a program that
     needs f, A and B holds one copy of the model's graph (STYLE: value and Jacobian together).
@@ -170,6 +170,6 @@ def eom_jacobian(model: AbstractModel, x, u):
 #: ``eom_jacobian`` compiled once per (model structure, dtype) and shared by every caller in the
 #: process: the eager trim's iterations and ``linearize``, so a trim then a linearisation compile the
 #: model once.
-#: With the on-disk program store on (``jaxhsv._aot``; the CLI turns it on) a later process
+#: With the on-disk program store on (``jaxhsv._compile.aot``; the CLI turns it on) a later process
 #: loads the serialised program instead of tracing the model again.
 eom_jacobian_jit = _aot.exported(eom_jacobian, "eom_jacobian", point=True)

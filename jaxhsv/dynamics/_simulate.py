@@ -24,8 +24,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._results import INVALID
-from .._validate import check_range, check_shape, is_concrete
+from .._contracts.results import INVALID
+from .._contracts.validate import check_range, check_shape, is_concrete
 from ..models.base import AbstractModel
 from ..units import DEG
 from ._eom import eom_and_forces, state_names

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .. import _paper
+from .. import paper as _paper
 from ..models.com import PAPER_FITTING_ERRORS, CoefficientSet, paper_coefficients
 
 

@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from .._results import INVALID
+from .._contracts.results import INVALID
 from ..models.com import CoefficientSet
 from .terms import FORCES, PAPER_TERMS, design_matrix, term_variables
 
@@ -246,7 +246,7 @@ def _solve_optax(Zw, yw, ridge, const_mask, *, gram, adam_steps, adam_lr, max_it
 
 
 def valid_mask(data) -> np.ndarray:
-    """Samples usable for fitting: no invalidating regime flag (``jaxhsv._results.INVALID``)."""
+    """Samples usable for fitting: no invalidating regime flag (``jaxhsv._contracts.results.INVALID``)."""
     arrays = data.arrays if hasattr(data, "arrays") else data
     if "regime" not in arrays:
         return np.ones(len(next(iter(arrays.values()))), dtype=bool)

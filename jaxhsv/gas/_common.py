@@ -3,8 +3,8 @@
 import jax
 import jax.numpy as jnp
 
-from .._results import flag as regime_flag
-from .._validate import check_range
+from .._contracts.results import flag as regime_flag
+from .._contracts.validate import check_range
 
 
 def check_gamma(gamma):

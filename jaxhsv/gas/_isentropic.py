@@ -4,9 +4,9 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._jit import top_jit
-from .._safe import double_where
-from .._validate import check_range
+from .._compile.jit import top_jit
+from .._contracts.safe import double_where
+from .._contracts.validate import check_range
 from ._common import as_float, check_gamma, implicit_inverse
 
 

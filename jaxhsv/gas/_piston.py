@@ -2,8 +2,8 @@
 
 import jax.numpy as jnp
 
-from .._jit import top_jit
-from .._safe import double_where
+from .._compile.jit import top_jit
+from .._contracts.safe import double_where
 from ._common import as_float, check_gamma
 
 

@@ -6,10 +6,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._jit import top_jit
-from .._results import Regime
-from .._safe import double_where, safe_sqrt
-from .._validate import check_range
+from .._compile.jit import top_jit
+from .._contracts.results import Regime
+from .._contracts.safe import double_where, safe_sqrt
+from .._contracts.validate import check_range
 from ._common import as_float, check_gamma, regime_or
 
 

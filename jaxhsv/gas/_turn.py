@@ -4,10 +4,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._fusion import materialise
-from .._jit import top_jit
-from .._results import Regime
-from .._safe import double_where
+from .._compile.fusion import materialise
+from .._compile.jit import top_jit
+from .._contracts.results import Regime
+from .._contracts.safe import double_where
 from ._common import as_float, check_gamma, regime_or
 from ._prandtl_meyer import _expansion_unchecked
 from ._shocks import _oblique_unchecked
@@ -152,7 +152,7 @@ def _turn_lanes(M1, delta, delta_pair, gamma, static_gamma=None):
         (~finite, Regime.NONFINITE_INPUT),
         (finite & ~supersonic, Regime.SUBSONIC),
     ) | jnp.where(finite & supersonic, branch_regime, jnp.int32(0))
-    regime, valid = materialise((regime, regime == 0))  # jaxhsv._fusion
+    regime, valid = materialise((regime, regime == 0))  # jaxhsv._compile.fusion
     nan = lambda v: jnp.where(valid, v, jnp.nan)
     return TurnResult(
         M2=nan(M2),

@@ -31,7 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._fusion import materialise
+from .._compile.fusion import materialise
 from ..aero import sqrt_map
 from ..vehicle import geometry, to_body
 

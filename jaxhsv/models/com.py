@@ -32,9 +32,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _paper, units
-from .._io import atomic_write_text as _atomic_write_text
-from .._results import Regime
+from .. import paper as _paper, units
+from .._contracts.results import Regime
+from ..runtime._io import atomic_write_text as _atomic_write_text
 from . import _terms
 from .base import AbstractModel, Breakdown, Forces
 
@@ -313,7 +313,7 @@ class CurveFitModel(AbstractModel):
         g: float = units.G0,
         atmosphere="us76",
     ):
-        from .. import _validate
+        from .._contracts import validate as _validate
 
         if not isinstance(coeffs, CoefficientSet):
             raise ValueError(f"coeffs must be a CoefficientSet; got {type(coeffs).__name__}")
@@ -451,7 +451,7 @@ class CurveFitModel(AbstractModel):
 # Built-in coefficient sets
 # ---------------------------------------------------------------------------------------------
 
-# Tables 2-6 as printed (jaxhsv._paper); the errata are in paper_coefficients' docstring.
+# Tables 2-6 as printed (jaxhsv.paper); the errata are in paper_coefficients' docstring.
 _PAPER_TABLES = {f: dict(tv) for f, tv in _paper.TABLES_2_6.items()}
 
 # The fitting errors the paper quotes (section 3.3), in the order L, D, T, M, N1, N2, N3.

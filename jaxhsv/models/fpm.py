@@ -24,12 +24,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import _aot, _paper, units
-from .._fusion import materialise
-from .._jit import top_filter_jit
-from .._results import INVALID, Regime, flag
-from .._safe import double_where
-from .._validate import check_finite, check_range, check_shape, is_concrete
+from .. import paper as _paper, units
+from .._compile import aot as _aot
+from .._compile.fusion import materialise
+from .._compile.jit import top_filter_jit
+from .._contracts.results import INVALID, Regime, flag
+from .._contracts.safe import double_where
+from .._contracts.validate import check_finite, check_range, check_shape, is_concrete
 from ..aero import (
     chavez_schmidt_integrals,
     chavez_schmidt_pressure,
@@ -334,7 +335,7 @@ def _build_impl(vehicle):
 
 
 # Inlined under a trace (gradients w.r.t. the vehicle); with concrete input served from the
-# CLI's program store when it is on (jaxhsv._aot), else one compiled program.
+# CLI's program store when it is on (jaxhsv._compile.aot), else one compiled program.
 _build = _aot.exported(_build_impl, "fpm_build", inline_under_trace=True, point=True)
 
 

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from .._results import Regime
+from .._contracts.results import Regime
 from ..atmosphere import us76
 from .base import AbstractModel, Breakdown, Forces
 

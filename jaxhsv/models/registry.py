@@ -9,7 +9,7 @@ docs/data.md §6a).
 import importlib
 import os
 
-from .._deps import dependency_error
+from ..runtime._deps import dependency_error
 from .base import AbstractModel
 
 

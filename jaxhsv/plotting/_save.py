@@ -3,7 +3,7 @@
 import os
 import pathlib
 
-from .._io import atomic_path
+from ..runtime._io import atomic_path
 
 
 def save_atomic(fig, path, dpi=130):

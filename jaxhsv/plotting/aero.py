@@ -10,7 +10,7 @@ import pathlib
 
 import numpy as np
 
-from .. import _paper
+from .. import paper as _paper
 from ._save import pyplot as _pyplot, save_atomic as _save_atomic
 
 
@@ -36,10 +36,10 @@ def _forces_batch(model, *args):
 
 @functools.cache
 def _batched():
-    """The vmapped ``model.forces``, jitted and served from the program store (jaxhsv._aot;
+    """The vmapped ``model.forces``, jitted and served from the program store (jaxhsv._compile.aot;
     a warm CLI call loads it instead of tracing the model). Built on first use: importing
     this module stays free of JAX."""
-    from .. import _aot
+    from .._compile import aot as _aot
 
     return _aot.exported(_forces_batch, "forces_at", point=True)
 
@@ -301,7 +301,7 @@ def figure6_summary(data):
         (points carrying OUT_OF_TABLE1_RANGE); ``paper_trend_holds`` (the paper: T falls as
         Δτ1 grows, everywhere on the sweep); ``text`` (one paragraph).
     """
-    from .._results import Regime
+    from .._contracts.results import Regime
 
     d = np.asarray(data["dtau1_deg"], float)
     T = np.asarray(data["T"], float)
@@ -385,7 +385,7 @@ def plot_figure6(
     Returns:
         (path, data from `figure6_data`).
     """
-    from .._results import Regime
+    from .._contracts.results import Regime
 
     plt = _pyplot()
     data = figure6_data(vehicle, dtau1_deg) if data is None else data

@@ -5,7 +5,7 @@ import tempfile
 
 import numpy as np
 
-from .._io import make_readable
+from ..runtime._io import make_readable
 
 
 def plot_engine_stations(result, path, *, title=None):
@@ -32,7 +32,7 @@ def plot_engine_stations(result, path, *, title=None):
     """
     import matplotlib.pyplot as plt
 
-    from .._results import names
+    from .._contracts.results import names
     from ..propulsion import STATION_NAMES
 
     st = result.stations

@@ -15,7 +15,7 @@ import pathlib
 
 import numpy as np
 
-from .. import _paper
+from .. import paper as _paper
 from ._save import pyplot as _pyplot, save_atomic as _save_atomic
 
 

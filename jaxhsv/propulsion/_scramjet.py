@@ -18,11 +18,11 @@ import jax
 import jax.numpy as jnp
 
 from .. import gas, units
-from .._fusion import materialise
-from .._jit import top_jit
-from .._results import Regime, flag
-from .._safe import double_where
-from .._validate import check_range
+from .._compile.fusion import materialise
+from .._compile.jit import top_jit
+from .._contracts.results import Regime, flag
+from .._contracts.safe import double_where
+from .._contracts.validate import check_range
 
 
 #: Station labels, in the order of the last axis of :class:`Stations` arrays.
@@ -88,7 +88,7 @@ class EngineResult(eqx.Module):
         T0_ratio_to_choking: the required T0_4/T0* on the station-3 Rayleigh line [-]; > 1 means
             thermal choking (kept finite as a diagnostic even where the point is invalid).
         phi_choke: equivalence ratio at which the combustor would just choke [-] (inf if never).
-        regime: int32 bit-or of :class:`jaxhsv._results.Regime` flags (0 = ok).
+        regime: int32 bit-or of :class:`jaxhsv._contracts.results.Regime` flags (0 = ok).
     """
 
     mdot: jax.Array
@@ -113,7 +113,7 @@ class EngineResult(eqx.Module):
     @property
     def valid(self):
         """True where no invalidating regime flag is set and the thrust is finite."""
-        from .._results import INVALID
+        from .._contracts.results import INVALID
 
         return ((self.regime & int(INVALID)) == 0) & jnp.isfinite(self.thrust)
 
@@ -182,7 +182,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
         51500.0,
         1.4,
     )
-    # one kernel boundary for the sanitised inputs (jaxhsv._fusion: otherwise the isfinite chain
+    # one kernel boundary for the sanitised inputs (jaxhsv._compile.fusion: otherwise the isfinite chain
     # over all 14 arguments is recomputed inside every kernel of the engine)
     (M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c, f_st, H_f, gamma,
      finite) = materialise([double_where(finite, a, s) for a, s in zip(args, nominal)] + [finite])
@@ -303,7 +303,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     # --- thrust, paper eq. 25 ----------------------------------------------------------------
     thrust = mdot * (V_e - V_inf) + (p_e - p_inf) * A_e
 
-    from .._results import INVALID
+    from .._contracts.results import INVALID
 
     bad = ((regime & int(INVALID)) != 0) | ~on_branch
 
@@ -413,7 +413,7 @@ def scramjet_engine(
         gamma: ratio of specific heats [-], > 1 (calorically perfect gas, docs/contract.md §1).
 
     Returns:
-        :class:`EngineResult`. Invalid points (flags in ``jaxhsv._results.INVALID``: thermal
+        :class:`EngineResult`. Invalid points (flags in ``jaxhsv._contracts.results.INVALID``: thermal
         choking, inlet unstart, detached shock, Prandtl-Meyer limit, subsonic freestream,
         non-finite input) carry NaN in every physical output and their flags in ``regime``.
 

@@ -23,7 +23,7 @@ import os
 
 import numpy as np
 
-from .. import _paper
+from .. import paper as _paper
 from ._results import Section
 
 

@@ -4,7 +4,7 @@ results.json reads; the figures draw data the steps computed (the fit figures ev
 fitted and physics-based models on their plotting grids).
 """
 
-from .. import _paper
+from .. import paper as _paper
 from ._markdown import fmt_range, fmt_roots
 from ._results import Section
 

@@ -22,7 +22,7 @@ import traceback
 
 import numpy as np
 
-from .. import _paper
+from .. import paper as _paper
 from . import _render
 from ._com_fit import render_com_extended, step_com_extended
 from ._flex import FlexResult, render_flex, step_flex
@@ -44,7 +44,7 @@ from ._results import (
 )
 
 
-# Paper values, one copy in jaxhsv._paper: eq. 27, section 3.1, Table 7, section 3.3; and
+# Paper values, one copy in jaxhsv.paper: eq. 27, section 3.1, Table 7, section 3.3; and
 # Parker et al. (2007) COM check values (docs/contract.md §9).
 PAPER_OMEGA = _paper.OMEGA  # rad/s, eq. 27
 PAPER_DELTA_TAU_DEG = _paper.DELTA_TAU_DEG  # deg, section 3.1 at the Table 7 eta

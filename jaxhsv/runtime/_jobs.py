@@ -25,8 +25,8 @@ import os
 import shutil
 from collections.abc import Callable
 
-from .._io import atomic_write_text
 from ._group import ProcessGroup
+from ._io import atomic_write_text
 from ._markers import Marker, clean_partial, new_run_id, wait_for_all
 
 

@@ -19,9 +19,9 @@ import threading
 import time
 import uuid
 
-from .._io import atomic_write_text
 from . import _group
 from ._group import DistributedError, ProcessGroup, _first_line
+from ._io import atomic_write_text
 
 
 HEARTBEAT_INTERVAL_S = 1.0  # ours: rewrite period of the process markers

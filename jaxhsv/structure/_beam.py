@@ -8,7 +8,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from jaxhsv import _paper, _validate
+from jaxhsv import paper as _paper
+from jaxhsv._contracts import validate as _validate
 
 from ._basis import free_free_roots, gauss_legendre_01, legendre_jax
 

@@ -23,8 +23,8 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import numpy as np
 
-from jaxhsv import _validate
-from jaxhsv._jit import top_filter_jit
+from jaxhsv._compile.jit import top_filter_jit
+from jaxhsv._contracts import validate as _validate
 
 from ._basis import N_RIGID, basis_jax, quadrature_tables
 from ._beam import Beam, mass_distribution, stiffness_distribution

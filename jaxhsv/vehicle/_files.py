@@ -214,7 +214,7 @@ def save_vehicle(vehicle, path, base: str = "calibrated", full: bool = False,
     Returns:
         The path written.
     """
-    from .._io import atomic_write_text
+    from ..runtime._io import atomic_write_text
 
     data = vehicle_to_dict(vehicle, base=base, full=full, description=description)
     text = json.dumps(data, indent=2, allow_nan=False) + "\n"

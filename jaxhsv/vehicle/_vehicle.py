@@ -23,8 +23,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from .._jit import point_filter_jit
-from .._validate import _fmt, is_concrete
+from .._compile.jit import point_filter_jit
+from .._contracts.validate import _fmt, is_concrete
 from ._params import PARAMETERS, coerce_value, range_error, resolve_name
 
 

@@ -173,7 +173,7 @@ def test_sweep_program_has_one_batched_lapack_call(sweep):
     import jax
     import jax.numpy as jnp
 
-    from jaxhsv._xla import jit_kwargs
+    from jaxhsv._compile.xla import jit_kwargs
     from jaxhsv.analysis import TrimBounds
     from jaxhsv.analysis._sweep import _sweep_core_impl
 

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 from _toy import RHO0, S, ToyModel
 
-from jaxhsv._results import Regime
+from jaxhsv._contracts.results import Regime
 
 
 def test_toy_forces_by_hand():

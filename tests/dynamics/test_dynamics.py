@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxhsv._results import Regime
+from jaxhsv._contracts.results import Regime
 from jaxhsv.analysis import trim
 from jaxhsv.dynamics import (
     Envelope,

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxhsv._results import Regime
+from jaxhsv._contracts.results import Regime
 from jaxhsv.atmosphere import us76
 from jaxhsv.models.com import (
     PAPER_FITTING_ERRORS,

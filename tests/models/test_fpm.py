@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from jaxhsv import units
-from jaxhsv._ad import jacfwd_columns
-from jaxhsv._results import INVALID, Regime
+from jaxhsv._compile.ad import jacfwd_columns
+from jaxhsv._contracts.results import INVALID, Regime
 from jaxhsv.aero import chavez_schmidt_integrals, chavez_schmidt_pressure
 from jaxhsv.atmosphere import us76
 from jaxhsv.models.fpm import SURFACE_NAMES, PhysicsModel, physics_forces
@@ -356,7 +356,7 @@ def test_bad_concrete_inputs_raise(veh, kw, match):
 @pytest.fixture(scope="module")
 def jac_fun(model):
     # forward mode one column per loop iteration, as the trim and linearize kernel does it
-    # (jaxhsv._ad; the same derivative rules as jax.jacfwd, less than half its compile time)
+    # (jaxhsv._compile.ad; the same derivative rules as jax.jacfwd, less than half its compile time)
     return jax.jit(lambda m, x: jacfwd_columns(lambda x: _outputs(m.forces(*unpack(x))), x))
 
 

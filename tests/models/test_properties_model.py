@@ -19,7 +19,7 @@ import jax.numpy as jnp  # noqa: E402
 from hypothesis import given, settings, strategies as st  # noqa: E402
 
 from jaxhsv import units  # noqa: E402
-from jaxhsv._results import INVALID  # noqa: E402
+from jaxhsv._contracts.results import INVALID  # noqa: E402
 from jaxhsv.analysis import trim  # noqa: E402
 from jaxhsv.dynamics import eom  # noqa: E402
 

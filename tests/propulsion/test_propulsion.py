@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from jaxhsv import units
-from jaxhsv._results import Regime
+from jaxhsv._contracts.results import Regime
 from jaxhsv.propulsion import (
     LITERATURE_ENGINE,
     STATION_NAMES,
@@ -571,7 +571,7 @@ def test_heat_removal_inside_jit_is_nan_with_a_flag():
     # phi < 0 is refused for concrete input; inside jit it is flagged NEGATIVE_FUEL and NaN:
     # a small negative phi would otherwise give a finite, plausible-looking number (heat
     # removal speeds the flow up) and a large one leaves the supersonic Rayleigh branch.
-    from jaxhsv._results import Regime
+    from jaxhsv._contracts.results import Regime
 
     out = run([_vec(phi=-0.02), _vec(phi=-1.0), _vec(phi=0.0)])
     assert np.all(np.isnan(out.thrust[:2])) and np.all(np.isnan(out.stations.M[:2]))

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from jaxhsv import _paper
+from jaxhsv import paper as _paper
 from jaxhsv.report import _flex, _render
 from jaxhsv.report._markdown import DIFFERS, PAPER_INCONSISTENT
 from jaxhsv.report.reproduce import _summary_rows, eta_consistency

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from _helpers import ROOT
 
-from jaxhsv import _paper
+from jaxhsv import paper as _paper
 from jaxhsv.report import _flex
 
 

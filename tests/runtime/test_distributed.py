@@ -18,7 +18,7 @@ import time
 import numpy as np
 import pytest
 
-from jaxhsv import _distributed as dist
+from jaxhsv import runtime as dist
 from jaxhsv.analysis import linearize_envelope, linearize_envelope_chunked
 from jaxhsv.models.registry import get_model
 
@@ -102,7 +102,7 @@ def test_envelope_two_local_processes_equal_one(tmp_path):
 def test_rank_1_keeps_its_executables_and_reuses_them(tmp_path):
     """JAX's persistent cache never serves a non-zero rank on CPU (writes from process 0 only;
     CPU keys hold the device assignment), so rank 1 keeps its compiled executables in the
-    program store (jaxhsv._aot): a second run loads them (not rewritten) and gives the same
+    program store (jaxhsv._compile.aot): a second run loads them (not rewritten) and gives the same
     arrays."""
     cache = tmp_path / "cache"
     env = dict(os.environ, JAXHSV_CACHE_DIR=str(cache))

@@ -20,7 +20,7 @@ from jaxhsv.structure import (
 
 
 # The paper's Tables 6 and 7 and eq. 27, retyped here on purpose (an independent transcription
-# of the numbers jaxhsv._paper holds): C_Ni = C^Ma Ma + C^a alpha + C^de delta_e
+# of the numbers jaxhsv.paper holds): C_Ni = C^Ma Ma + C^a alpha + C^de delta_e
 # + sum_j C^{eta_j} eta_j + C^0.
 TABLE6 = (
     (-0.0003, -0.4515, -0.1517, 0.0042, 0.001, 0.0087, -0.0027),
