@@ -7,8 +7,9 @@ from jaxhsv.models.com import FITTED_COEFFICIENTS_PATH, CoefficientSet, fitted_c
 from jaxhsv.models.registry import get_model
 
 
-# A point inside Table 1 near the Table 7 trim (V ft/s, h ft, rad, eta in ft*slug^0.5).
-POINT = dict(V=7850.0, h=85000.0, alpha=0.01, Q=0.002, eta=np.array([-0.1, -0.01, -0.001]),
+# A point inside the shipped fit's ranges near the Table 7 trim (V ft/s, h ft, rad, eta in
+# ft*slug^0.5; the fit's eta box is centred on the physics model's trims, docs/data.md section 1).
+POINT = dict(V=7850.0, h=85000.0, alpha=0.01, Q=0.002, eta=np.array([0.38, -0.1, 0.017]),
              eta_dot=np.array([0.2, 0.02, 0.002]), delta_e=0.14, phi=0.5)
 
 
