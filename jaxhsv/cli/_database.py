@@ -29,7 +29,12 @@ def add_parser(subparsers):
         ),
     )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--preset", choices=["table1"], help="the paper's Table 1 ranges")
+    src.add_argument(
+        "--preset",
+        choices=["table1"],
+        help="the paper's Table 1 ranges, eta and eta_dot in the model's normalisation "
+        "(docs/data.md section 1)",
+    )
     src.add_argument("--spec", help="JSON design file (docs/data.md)")
     p.add_argument("--samples", type=int, help="number of samples (not needed for grid specs)")
     p.add_argument("--out", required=True, help="output .npz file")
