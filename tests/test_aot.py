@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from jaxhsv._compile import aot as _aot
+from jaxhsv._compile.jit import compiled
 from jaxhsv.dynamics._eom import eom_jacobian
 from jaxhsv.models.registry import get_model
 
@@ -32,7 +33,7 @@ def _state(model):
 def test_exported_equals_jit_and_is_written_once(store):
     model = get_model("parker-com")
     x, u = _state(model)
-    kernel = _aot.exported(eom_jacobian, "test_kernel")
+    kernel = compiled(eom_jacobian, store_name="test_kernel", inline_under_trace=False)
     ref = kernel.jitted(model, x, u)
     got = kernel(model, x, u)
     for a, b in zip(ref, got):
@@ -49,7 +50,7 @@ def test_a_new_store_gets_its_own_files(store, tmp_path):
     """The in-process memo is per store: a program already loaded from one store is written to
     the next one enabled (the CI failure of stop 17: an earlier test on the same worker had
     memoised ``fpm._build`` and the test's fresh store stayed empty)."""
-    k = _aot.exported(lambda a: a * 2.0, "perstore")
+    k = compiled(lambda a: a * 2.0, store_name="perstore", inline_under_trace=False)
     k(jnp.ones(2))
     assert [f for f in os.listdir(store) if f.endswith(".jaxexp")]
     other = tmp_path / "other"
@@ -65,7 +66,7 @@ def test_other_shapes_or_statics_get_other_keys(store):
         calls.append(1)
         return a * n
 
-    k = _aot.exported(f, "shapes")
+    k = compiled(f, store_name="shapes", inline_under_trace=False)
     np.testing.assert_allclose(k(jnp.ones(3), 2), 2.0)
     np.testing.assert_allclose(k(jnp.ones(4), 2), 2.0)
     np.testing.assert_allclose(k(jnp.ones(3), 5), 5.0)  # a static int in the key, not baked wrong
@@ -76,24 +77,24 @@ def test_address_in_statics_falls_back_to_jit(store):
     class Opaque:  # repr holds the object's address: cannot be keyed
         pass
 
-    k = _aot.exported(lambda a, o: a + 1.0, "opaque")
+    k = compiled(lambda a, o: a + 1.0, store_name="opaque", inline_under_trace=False)
     np.testing.assert_allclose(k(jnp.zeros(2), Opaque()), 1.0)
     assert os.listdir(store) == []
 
 
 def test_tracer_arguments_use_the_plain_function(store):
-    k = _aot.exported(lambda a: jnp.sin(a), "traced")
+    k = compiled(lambda a: jnp.sin(a), store_name="traced", inline_under_trace=False)
     g = jax.grad(lambda a: k(a).sum())(jnp.ones(3))
     np.testing.assert_allclose(g, np.cos(1.0))
     assert os.listdir(store) == []
 
 
 def test_corrupt_file_is_rebuilt(store):
-    k = _aot.exported(lambda a: a * 3.0, "corrupt")
+    k = compiled(lambda a: a * 3.0, store_name="corrupt", inline_under_trace=False)
     k(jnp.ones(2))
     (name,) = [f for f in os.listdir(store) if f.endswith(".jaxexp")]
     (store / name).write_bytes(b"not a program")
-    k2 = _aot.exported(lambda a: a * 3.0, "corrupt")  # a fresh process's view: no memo
+    k2 = compiled(lambda a: a * 3.0, store_name="corrupt", inline_under_trace=False)  # a fresh process's view: no memo
     np.testing.assert_allclose(k2(jnp.ones(2)), 3.0)
     assert (store / name).read_bytes() != b"not a program"
 
@@ -159,13 +160,13 @@ def test_module_outputs_round_trip_and_equal_the_jit(store):
 
 def test_structure_that_does_not_pickle_is_recorded_unsupported(store, monkeypatch):
     monkeypatch.setattr(_aot, "_tree_round_trips", lambda tree: None)
-    k = _aot.exported(lambda a: (a, a + 1.0), "nopickle")
+    k = compiled(lambda a: (a, a + 1.0), store_name="nopickle", inline_under_trace=False)
     out = k(jnp.ones(2))
     np.testing.assert_allclose(out[1], 2.0)
     (tree,) = [f for f in os.listdir(store) if f.endswith(".tree")]
     assert os.path.getsize(store / tree) == 0  # marker: later processes go straight to jit
     assert not [f for f in os.listdir(store) if f.endswith(".jaxexp")]
-    k2 = _aot.exported(lambda a: (a, a + 1.0), "nopickle")
+    k2 = compiled(lambda a: (a, a + 1.0), store_name="nopickle", inline_under_trace=False)
     np.testing.assert_allclose(k2(jnp.ones(2))[0], 1.0)
 
 

@@ -103,11 +103,11 @@ def test_point_program_is_compiled_with_the_options(monkeypatch):
     import jax.numpy as jnp
 
     from jaxhsv._compile import xla as _xla
-    from jaxhsv._compile.jit import top_jit
+    from jaxhsv._compile.jit import compiled
 
     monkeypatch.setattr(_xla, "point_options", lambda: {"xla_no_such_option_jaxhsv": 1})
 
-    @top_jit(point=True)
+    @compiled(kind="point", filter=False)
     def f(x):
         return x * 2.0
 
@@ -122,9 +122,9 @@ def test_point_program_inside_a_trace_with_concrete_arguments():
     import jax.numpy as jnp
     import numpy as np
 
-    from jaxhsv._compile.jit import top_filter_jit
+    from jaxhsv._compile.jit import compiled
 
-    @top_filter_jit(point=True)
+    @compiled(kind="point")
     def g(x):
         return jnp.sin(x) + 1.0
 
@@ -166,11 +166,12 @@ def test_top_level_detection():
 
 def test_bulk_options_reach_the_library_batch_programs(monkeypatch):
     """The library's batched programs (envelope cores, database chunks) take `bulk_options`:
-    the classic emitter only, none when opted out; an `_aot.exported(bulk=True)` program is
-    compiled with them (an option XLA does not know makes its compile fail)."""
+    the classic emitter only, none when opted out; a ``compiled(kind="bulk", store_name=...)``
+    program is compiled with them (an option XLA does not know makes its compile fail)."""
     import jax.numpy as jnp
 
-    from jaxhsv._compile import aot as _aot, xla as _xla
+    from jaxhsv._compile import xla as _xla
+    from jaxhsv._compile.jit import compiled
 
     monkeypatch.delenv("JAXHSV_XLA_FLAGS", raising=False)
     monkeypatch.setattr(_xla, "_jaxlib_version", lambda: _xla.TESTED_JAXLIB[0])
@@ -180,7 +181,8 @@ def test_bulk_options_reach_the_library_batch_programs(monkeypatch):
     assert _xla.bulk_options() is None and _xla.jit_kwargs("bulk") == {}
     monkeypatch.delenv("JAXHSV_XLA_FLAGS")
     monkeypatch.setattr(_xla, "bulk_options", lambda: {"xla_no_such_option_jaxhsv_bulk": 1})
-    f = _aot.exported(lambda x: x * 3.0, "test_bulk_options_probe", bulk=True)
+    f = compiled(lambda x: x * 3.0, kind="bulk", store_name="test_bulk_options_probe",
+                 inline_under_trace=False)
     with pytest.raises(Exception, match="xla_no_such_option_jaxhsv_bulk"):
         f(jnp.ones(3))
 

@@ -8,8 +8,8 @@ load and ``import jax``). ``jax.export`` serialises the lowered
 program; deserialising it and calling it needs no trace of the model, and its executable is
 then a persistent-cache hit like any other.
 
-``exported(fn, name)`` wraps ``fn(*args)`` (arguments are pytrees, e.g. an ``eqx.Module`` and
-arrays). When a store directory is set (``enable(path)``; the CLI does this under its cache
+``compiled(fn, store_name=name)`` (``jaxhsv._compile.jit``; `stored` here) wraps ``fn(*args)``
+(arguments are pytrees, e.g. an ``eqx.Module`` and arrays). When a store directory is set (``enable(path)``; the CLI does this under its cache
 directory) and every argument is concrete, the call is served from ``<store>/<name>-<key>.jaxexp``,
 written atomically the first time (with the outputs' pickled tree structure beside it). Otherwise, and whenever anything about the call cannot be
 keyed safely, it is an ordinary ``equinox.filter_jit`` call: same program, same numbers.
@@ -48,7 +48,7 @@ _SOURCE_HASH: str | None = None
 
 
 def enable(path: str | os.PathLike | None) -> None:
-    """Serve ``exported`` kernels from ``path`` (created if missing); ``None`` turns it off."""
+    """Serve the stored programs from ``path`` (created if missing); ``None`` turns it off."""
     global _STORE
     if path is None:
         _STORE = None
@@ -116,20 +116,16 @@ def _write_atomic(path: str, data: bytes) -> None:
         raise
 
 
-def exported(fn, name: str | None = None, *, inline_under_trace: bool = False, point: bool = False,
-             bulk: bool = False):
+def stored(fn, name: str, *, kind: str | None = None, inline_under_trace: bool = False):
     """``eqx.filter_jit(fn)``, served from the on-disk store when it is enabled (module doc).
 
-    ``inline_under_trace``: with traced arguments call ``fn`` itself (as ``jaxhsv._compile.jit``'s
-    ``top_filter_jit`` does) instead of a nested jit. ``point``: a point program, compiled with
-    `jaxhsv._compile.xla.point_options` (both the plain jit and the stored program's executable);
-    ``bulk``: one of the library's batched programs, with `jaxhsv._compile.xla.bulk_options`.
+    Reached through ``jaxhsv._compile.jit.compiled(fn, store_name=name, ...)``, whose docstring
+    explains ``kind`` (the compiler options of both the plain jit and the stored program's
+    executable) and ``inline_under_trace`` (with traced arguments call ``fn`` itself).
     """
-    from .jit import _at_top_level, point_filter_jit
+    from .jit import _at_top_level, compiled
 
-    name = name or fn.__name__
-    kind = "point" if point else "bulk" if bulk else None
-    jitted = point_filter_jit(fn, kind) if kind else eqx.filter_jit(fn)
+    jitted = compiled(fn, kind=kind, inline_under_trace=False)
     memo: dict = {}
 
     @functools.wraps(fn)

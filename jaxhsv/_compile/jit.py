@@ -1,20 +1,38 @@
-"""jit at the public boundary only (STYLE: "jit only at public entry points").
+"""`compiled`: the one way the library jits a program (STYLE: "jit only at public entry points").
 
-`top_jit` / `top_filter_jit` compile a function when it is called with concrete values, and call
-the plain Python function when any argument is being traced. Inside a larger program (the trim's
-Jacobian, a rollout, a vmapped database chunk) the helpers are then inlined instead of being
-nested ``pjit`` calls: same operations, same numbers, but no nested jaxprs for every
-transformation to walk (XLA's compile time is the same either way; tracing is shorter).
+Three choices, each a keyword:
 
-``point=True`` marks a *point program* (one flight condition, run time far below its compile
-time): its top-level compile gets `jaxhsv._compile.xla.point_options` (LLVM O0 on CPU, see there). The
-jitted function is made on the first concrete call, when the backend is known.
+- ``kind``: which compiler options the program's top-level compile gets (`jaxhsv._compile.xla`).
+  ``None``: XLA's defaults. ``"point"``: a *point program* (one flight condition, run time far
+  below its compile time), compiled with `xla.point_options` (LLVM O0 on CPU, see there).
+  ``"bulk"``: one of the library's batched physics-model programs, with `xla.bulk_options`.
+  JAX accepts ``compiler_options`` on a top-level jit only, so the options are asked for on
+  the first call at top level (when the backend is known); a call made while another function
+  is being traced (with arguments that happen to be concrete, e.g. the beam's modes while a
+  vehicle parameter is traced elsewhere) is the plain jit, a nested call.
+- ``inline_under_trace`` (default on): with any traced argument, call the Python function
+  itself instead of a nested jit. Inside a larger program (the trim's Jacobian, a rollout, a
+  vmapped database chunk) the function is then inlined instead of being a nested ``pjit``:
+  same operations, same numbers, but no nested jaxprs for every transformation to walk (XLA's
+  compile time is the same either way; tracing is shorter). Off: a nested jit, as
+  ``equinox.filter_jit`` itself does.
+- ``store_name``: serve the program from the on-disk store of exported programs when it is on
+  (`jaxhsv._compile.aot`; the CLI and ``jaxhsv.enable_compilation_cache`` turn it on), keyed
+  by this name; otherwise the same jit.
+
+``filter=True`` (default) compiles with ``equinox.filter_jit`` (array leaves traced, the rest
+static); ``filter=False`` with ``jax.jit(fn, **jit_kwargs)`` (every argument traced unless named
+static), for the elementwise gas, atmosphere and engine functions that take Python floats.
+Used as ``compiled(fn, ...)`` or as a decorator ``@compiled(...)``.
 """
 
 import functools
 
 import equinox as eqx
 import jax
+
+
+KINDS = (None, "point", "bulk")
 
 
 def _any_tracer(tree) -> bool:
@@ -33,12 +51,8 @@ def _at_top_level() -> bool:
 
 
 class _Lazy:
-    """A jitted function made on its first use with the point programs' compiler options.
-
-    JAX accepts ``compiler_options`` on a top-level jit only; called while another function is
-    being traced (with arguments that happen to be concrete, e.g. the beam's modes while a
-    vehicle parameter is traced elsewhere) it is the plain jit, a nested call as before.
-    """
+    """A jitted function made on its first top-level use with the compiler options of ``kind``
+    (module docstring); below a trace, the plain jit."""
 
     def __init__(self, make, kind="point"):
         self._make = make
@@ -61,18 +75,7 @@ class _Lazy:
         return self._plain(*args, **kwargs)
 
 
-def point_jit(make):
-    """``make(jit_kwargs)`` -> jitted function, with the point programs' options, made lazily."""
-    return _Lazy(make)
-
-
-def point_filter_jit(fn, kind="point"):
-    """``equinox.filter_jit(fn)`` as a point program (`point_jit`); ``kind="bulk"``: with the
-    library's batched programs' options instead (`jaxhsv._compile.xla.jit_kwargs`)."""
-    return _Lazy(lambda kw: eqx.filter_jit(fn, **kw), kind)
-
-
-def _wrap(fn, jitted):
+def _inline(fn, jitted):
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         if _any_tracer((args, kwargs)):
@@ -83,19 +86,29 @@ def _wrap(fn, jitted):
     return wrapper
 
 
-def top_jit(fn=None, *, point: bool = False, **jit_kwargs):
-    """``jax.jit`` that inlines under a trace (module docstring)."""
-    if fn is None:
-        return functools.partial(top_jit, point=point, **jit_kwargs)
-    if point:
-        return _wrap(fn, point_jit(lambda kw: jax.jit(fn, **jit_kwargs, **kw)))
-    return _wrap(fn, jax.jit(fn, **jit_kwargs))
+def compiled(fn=None, *, kind: str | None = None, store_name: str | None = None,
+             inline_under_trace: bool = True, filter: bool = True, **jit_kwargs):
+    """``fn`` jitted as a library program (module docstring for every keyword).
 
-
-def top_filter_jit(fn=None, *, point: bool = False):
-    """``equinox.filter_jit`` that inlines under a trace (module docstring)."""
+    ``jit_kwargs`` go to ``jax.jit`` / ``equinox.filter_jit`` (e.g. ``static_argnames`` with
+    ``filter=False``). The result has ``.jitted``, the jit it calls, when it wraps one.
+    """
     if fn is None:
-        return functools.partial(top_filter_jit, point=point)
-    if point:
-        return _wrap(fn, point_filter_jit(fn))
-    return _wrap(fn, eqx.filter_jit(fn))
+        return functools.partial(compiled, kind=kind, store_name=store_name,
+                                 inline_under_trace=inline_under_trace, filter=filter,
+                                 **jit_kwargs)
+    if kind not in KINDS:
+        raise ValueError(f"kind={kind!r} must be one of {KINDS}")
+    if store_name is not None:
+        if not filter or jit_kwargs:
+            raise ValueError("store_name= keys an equinox.filter_jit program: it takes neither "
+                             "filter=False nor jit keyword arguments")
+        from .aot import stored
+
+        return stored(fn, store_name, kind=kind, inline_under_trace=inline_under_trace)
+    if filter:
+        make = lambda kw: eqx.filter_jit(fn, **jit_kwargs, **kw)
+    else:
+        make = lambda kw: jax.jit(fn, **jit_kwargs, **kw)
+    jitted = _Lazy(make, kind) if kind else make({})
+    return _inline(fn, jitted) if inline_under_trace else jitted

@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._compile import aot as _aot
+from .._compile.jit import compiled
 from .._contracts.validate import is_concrete
 from ..dynamics._eom import eom_jacobian
 from ..units import RAD
@@ -146,7 +146,8 @@ def _h_jvp_impl(vehicle, x, u, t_params, t_x, t_u):
     return jax.jvp(H, (params, x, u), (t_params, t_x, t_u))[1]
 
 
-_h_jvp = _aot.exported(_h_jvp_impl, "sensitivity_h_jvp", point=True)
+_h_jvp = compiled(_h_jvp_impl, kind="point", store_name="sensitivity_h_jvp",
+                  inline_under_trace=False)
 
 
 @dataclasses.dataclass

@@ -7,7 +7,7 @@ trim (``_trim_core``'s Levenberg-Marquardt loop, vmapped), the linear model A fr
 own last evaluation (``TrimResult.A``: no second linearisation, so the program holds one copy of
 the model), the eigenvalues with left and right eigenvectors and the mode classification
 (`classify_modes_jax`), all inside jit and vmap. The last chunk is padded, so every chunk runs
-the same compiled program; it is stored on disk like the envelope's (``jaxhsv._compile.aot.exported``),
+the same compiled program; it is stored on disk like the envelope's (``compiled(..., store_name=...)``),
 so a warm CLI call does not trace it again. Large sweeps (more than `OPTIMIZE_ABOVE` vehicles)
 compile it with the library's batched-program options; smaller ones with the point programs'
 LLVM O0, whose much shorter compile outweighs its slower run there (``optimize``).
@@ -53,7 +53,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._compile import aot as _aot
+from .._compile.jit import compiled
 from .._contracts.validate import check_range
 from ..dynamics._eom import state_names
 from ..runtime._io import atomic_path, atomic_write_text
@@ -478,8 +478,10 @@ def _sweep_core_impl(vehicles, V, h, lo, hi, solver, max_steps, tol):
 # Two compiled forms of the same program (jaxhsv._compile.xla): the library's batched-program options
 # (XLA's optimisation level: slower to compile, faster to run on CPU) and the point programs'
 # LLVM O0 (faster to compile); `vehicle_sweep` picks by the sweep's size (docs/analysis.md).
-_sweep_core = _aot.exported(_sweep_core_impl, "vehicle_sweep_core", bulk=True)
-_sweep_core_o0 = _aot.exported(_sweep_core_impl, "vehicle_sweep_core_o0", point=True)
+_sweep_core = compiled(_sweep_core_impl, kind="bulk", store_name="vehicle_sweep_core",
+                       inline_under_trace=False)
+_sweep_core_o0 = compiled(_sweep_core_impl, kind="point", store_name="vehicle_sweep_core_o0",
+                          inline_under_trace=False)
 
 #: Sweeps of more vehicles than this compile the optimised program by default (ours: about
 #: where its faster run repays its longer compile, measured on CPU; docs/analysis.md).

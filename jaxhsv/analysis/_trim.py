@@ -34,9 +34,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._compile import aot as _aot
 from .._compile.ad import jacfwd_columns
-from .._compile.jit import point_filter_jit, point_jit, top_filter_jit
+from .._compile.jit import compiled
 from .._contracts.results import (
     INVALID,
     Regime,
@@ -250,7 +249,7 @@ class TrimResult(eqx.Module):
     def outside_ranges(self, model=None) -> list[dict]:
         """The variables of an unbatched trim outside the ranges its regime flags name (the
         paper's Table 1; a curve-fit ``model``'s fit ranges): ``[{"variable", "value",
-        "range", "unit", "source"}]``, angles in degrees (``jaxhsv._contracts.results.outside_ranges``).
+        "range", "unit", "source"}]``, angles in degrees.
         """
         return range_explanations(int(self.regime), self._range_values(), _fit_ranges(model))
 
@@ -633,7 +632,7 @@ def _finish(model, V, h, z, ev, iters, max_steps_hit, lo, hi, tol) -> TrimResult
     )
 
 
-@top_filter_jit(point=True)
+@compiled(kind="point")
 def _trim_core(model, V, h, guess, lo, hi, solver, max_steps, tol):
     """Jitted trim for one point; NaN entries of ``guess`` (physical unknowns) mean default.
     Used under transformations (jit, vmap, grad) and by the envelope."""
@@ -675,15 +674,17 @@ def trimmed_with(result, model) -> bool:
     return len(leaves) == len(mine) and all(a is b for a, b in zip(leaves, mine))
 
 
-# The eager trim's small programs are point programs (jaxhsv._compile.xla.point_options).
-_start_jit = point_filter_jit(_start)
-_update_jit = point_filter_jit(
+# The eager trim's small programs are point programs (jaxhsv._compile.xla.point_options),
+# nested jits under a trace.
+_point = functools.partial(compiled, kind="point", inline_under_trace=False)
+_start_jit = _point(_start)
+_update_jit = _point(
     lambda model, V, s, kernel, p, lo, hi, max_steps, newton: _loop_update(
         s, _from_kernel(model, V, p, kernel), lo, hi, max_steps, newton))
-_finish_jit = point_filter_jit(_finish)
-_init_jit = point_filter_jit(_loop_init)
-_to_phys_jit = point_jit(lambda kw: jax.jit(_to_phys, **kw))
-_trim_state_jit = point_filter_jit(trim_state)
+_finish_jit = _point(_finish)
+_init_jit = _point(_loop_init)
+_to_phys_jit = _point(_to_phys, filter=False)
+_trim_state_jit = _point(trim_state)
 
 
 def _trim_eager(model, V, h, guess, lo, hi, solver, max_steps, tol):
@@ -848,7 +849,8 @@ def _envelope_core_impl(model, V_grid, h_grid, warm, lo, hi, solver, max_steps, 
 # kernel: a warm process (a later CLI call, or every process of a multi-process run, whose
 # non-zero ranks never read JAX's persistent cache on CPU) loads the exported program instead
 # of tracing the vmapped trim again (most of a warm `jaxhsv envelope --model fpm` otherwise).
-_envelope_core = _aot.exported(_envelope_core_impl, "trim_envelope_core", bulk=True)
+_envelope_core = compiled(_envelope_core_impl, kind="bulk", store_name="trim_envelope_core",
+                          inline_under_trace=False)
 
 
 def trim_envelope(
@@ -945,7 +947,8 @@ def _flat_core_impl(model, V_grid, h_grid, lo, hi, solver, max_steps, tol):
     return jax.tree_util.tree_map(lambda a: a.reshape(V_grid.shape + a.shape[1:]), res)
 
 
-_flat_core = _aot.exported(_flat_core_impl, "trim_flat_core", bulk=True)
+_flat_core = compiled(_flat_core_impl, kind="bulk", store_name="trim_flat_core",
+                      inline_under_trace=False)
 
 
 @eqx.filter_jit

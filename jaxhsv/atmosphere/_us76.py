@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.results import Regime
 from .._contracts.safe import double_where
 from .._contracts.validate import check_finite, check_range
@@ -232,7 +232,7 @@ def _mass_ratio(z_km):
     return r0 + (r1 - r0) * (t - k.astype(z_km.dtype))
 
 
-@top_jit
+@compiled(filter=False)
 def _us76_unchecked(h_ft):
     h = _as_float(h_ft)
     regime = us76_regime(h)

@@ -8,9 +8,8 @@ constant g, written once for any ``AbstractModel`` (the physics-based model or a
 import jax
 import jax.numpy as jnp
 
-from .._compile import aot as _aot
 from .._compile.ad import jacfwd_columns
-from .._compile.jit import point_filter_jit
+from .._compile.jit import compiled
 from ..models.base import AbstractModel, Forces
 
 
@@ -134,15 +133,14 @@ def eom(model: AbstractModel, x, u) -> jax.Array:
     return eom_and_forces(model, x, u)[0]
 
 
-eom_jit = point_filter_jit(eom)
+eom_jit = compiled(eom, kind="point", inline_under_trace=False)
 
 
 def eom_jacobian(model: AbstractModel, x, u):
     """State derivative and its Jacobians from one trace of the model (the shared kernel).
 
-    ``jaxhsv._compile.ad.jacfwd_columns(..., has_aux=True)`` (forward mode, one column per loop
-    iteration; the same numbers as ``jax.jacfwd`` to rounding, compiled in less than half the
-    time) returns the value as auxiliary output of the same forward pass, so a program that
+    A forward-mode Jacobian, one column per loop iteration (the same numbers as ``jax.jacfwd``
+    to rounding, compiled in less than half the time), returns the value as auxiliary output of the same forward pass, so a program that
     needs f, A and B holds one copy of the model's graph (STYLE: value and Jacobian together).
     Trim (every iteration), linearisation and the envelope use it.
 
@@ -172,4 +170,5 @@ def eom_jacobian(model: AbstractModel, x, u):
 #: model once.
 #: With the on-disk program store on (``jaxhsv._compile.aot``; the CLI turns it on) a later process
 #: loads the serialised program instead of tracing the model again.
-eom_jacobian_jit = _aot.exported(eom_jacobian, "eom_jacobian", point=True)
+eom_jacobian_jit = compiled(eom_jacobian, kind="point", store_name="eom_jacobian",
+                            inline_under_trace=False)

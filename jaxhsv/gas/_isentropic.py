@@ -4,7 +4,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.safe import double_where
 from .._contracts.validate import check_range
 from ._common import as_float, check_gamma, implicit_inverse
@@ -33,7 +33,7 @@ def _area_ratio(M, gamma):
     return (2.0 / gp1 * (1.0 + 0.5 * gm1 * M * M)) ** (0.5 * gp1 / gm1) / M
 
 
-@top_jit
+@compiled(filter=False)
 def _isentropic(M, gamma):
     M, gamma = as_float(M, gamma)
     ok = M >= 0
@@ -145,7 +145,7 @@ def mach_from_area_ratio(A_Astar, gamma=1.4):
     return _mach_from_area_ratio_free(A_Astar, gamma)
 
 
-@top_jit
+@compiled(filter=False)
 def _mach_from_area_ratio_free(A, gamma):
     A, gamma = as_float(A, gamma)
     ok = A >= 1

@@ -2,12 +2,12 @@
 
 import jax.numpy as jnp
 
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.safe import double_where
 from ._common import as_float, check_gamma
 
 
-@top_jit
+@compiled(filter=False)
 def _piston_full(p_i, a_i, w, gamma):
     p_i, a_i, w, gamma = as_float(p_i, a_i, w, gamma)
     base = 1.0 + 0.5 * (gamma - 1.0) * w / a_i

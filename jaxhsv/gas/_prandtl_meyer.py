@@ -10,7 +10,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.results import Regime
 from .._contracts.safe import double_where, pos_pow
 from .._contracts.validate import check_range
@@ -77,7 +77,7 @@ def _pm_jvp(primals, tangents):
     return nu, dnu_dM * dM + dnu_dg * dg
 
 
-@top_jit
+@compiled(filter=False)
 def _pm_checked_free(M, gamma):
     M, gamma = as_float(M, gamma)
     ok = M >= 1
@@ -267,7 +267,7 @@ def _inverse_pm_jvp(primals, tangents):
     return M, (dnu - nu_g * dg) / nu_M
 
 
-@top_jit
+@compiled(filter=False)
 def _inverse_pm_free(nu, gamma):
     nu, gamma = as_float(nu, gamma)
     numax = 0.5 * jnp.pi * (jnp.sqrt((gamma + 1.0) / (gamma - 1.0)) - 1.0)
@@ -305,7 +305,7 @@ def inverse_prandtl_meyer(nu, gamma=1.4):
     return _inverse_pm_free(nu, gamma)
 
 
-@top_jit(static_argnames=("static_gamma",))
+@compiled(filter=False, static_argnames=("static_gamma",))
 def _expansion_unchecked(M1, dtheta, gamma, static_gamma=None):
     # static_gamma: the same gamma as a Python float, when the caller has it (the FPM's turns):
     # then the inverse starts from a fitted guess and the powers are products

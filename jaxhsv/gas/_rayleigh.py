@@ -6,7 +6,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.results import Regime
 from .._contracts.safe import double_where, safe_sqrt
 from .._contracts.validate import check_range
@@ -66,7 +66,7 @@ def rayleigh(M, gamma=1.4):
     return _rayleigh_free(M, gamma)
 
 
-@top_jit
+@compiled(filter=False)
 def _rayleigh_free(M, gamma):
     M, gamma = as_float(M, gamma)
     ok = M >= 0

@@ -13,7 +13,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.results import Regime
 from .._contracts.safe import double_where
 from .._contracts.validate import check_range
@@ -97,7 +97,7 @@ def normal_shock(M1, gamma=1.4):
     return _normal_shock_free(M1, gamma)
 
 
-@top_jit
+@compiled(filter=False)
 def _normal_shock_free(M1, gamma):
     M1, gamma = as_float(M1, gamma)
     ok = M1 >= 1
@@ -177,7 +177,7 @@ def max_deflection(M1, gamma=1.4):
     return _max_deflection_free(M1, gamma)
 
 
-@top_jit
+@compiled(filter=False)
 def _max_deflection_free(M1, gamma):
     M1, gamma = as_float(M1, gamma)
     ok = (M1 >= 1) & jnp.isfinite(M1)
@@ -305,7 +305,7 @@ def _weak_y_jvp(primals, tangents):
     return y, -H_rest / H_y
 
 
-@top_jit
+@compiled(filter=False)
 def _oblique_unchecked(M1, theta, gamma):
     M1, theta, gamma = as_float(M1, theta, gamma)
     M1, theta = jnp.broadcast_arrays(M1, theta)

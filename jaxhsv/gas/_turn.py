@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 
 from .._compile.fusion import materialise
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.results import Regime
 from .._contracts.safe import double_where
 from ._common import as_float, check_gamma, regime_or
@@ -71,7 +71,7 @@ def turn(M1, delta, gamma=1.4):
     return _turn(M1, delta, gamma, static_gamma=static)
 
 
-@top_jit(static_argnames=("static_gamma",))
+@compiled(filter=False, static_argnames=("static_gamma",))
 def _turn(M1, delta, gamma, static_gamma=None):
     # static_gamma: gamma as a Python float when the caller gave one (the static-gamma
     # Prandtl-Meyer solver of _prandtl_meyer; one compiled program per value)

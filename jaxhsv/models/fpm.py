@@ -25,9 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import paper as _paper, units
-from .._compile import aot as _aot
 from .._compile.fusion import materialise
-from .._compile.jit import top_filter_jit
+from .._compile.jit import compiled
 from .._contracts.results import INVALID, Regime, flag
 from .._contracts.safe import double_where
 from .._contracts.validate import check_finite, check_range, check_shape, is_concrete
@@ -323,7 +322,7 @@ def _forces_core(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi) -> Forces:
                   regime=regime, breakdown=breakdown)
 
 
-_core_jit = top_filter_jit(_forces_core, point=True)
+_core_jit = compiled(_forces_core, kind="point")
 
 
 def _build_impl(vehicle):
@@ -336,7 +335,7 @@ def _build_impl(vehicle):
 
 # Inlined under a trace (gradients w.r.t. the vehicle); with concrete input served from the
 # CLI's program store when it is on (jaxhsv._compile.aot), else one compiled program.
-_build = _aot.exported(_build_impl, "fpm_build", inline_under_trace=True, point=True)
+_build = compiled(_build_impl, kind="point", store_name="fpm_build")
 
 
 def _check_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi):
@@ -423,7 +422,7 @@ def physics_forces(vehicle: Vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi)
                         *_canonical_inputs(V, h, alpha, Q, eta, eta_dot, delta_e, phi))
 
 
-@top_filter_jit(point=True)
+@compiled(kind="point")
 def _physics_jit(vehicle, V, h, alpha, Q, eta, eta_dot, delta_e, phi):
     md, sf = _build(vehicle)
     return _forces_core(PhysicsModel(vehicle, _parts=(md, sf)), V, h, alpha, Q, eta, eta_dot,

@@ -39,9 +39,9 @@ def _batched():
     """The vmapped ``model.forces``, jitted and served from the program store (jaxhsv._compile.aot;
     a warm CLI call loads it instead of tracing the model). Built on first use: importing
     this module stays free of JAX."""
-    from .._compile import aot as _aot
+    from .._compile.jit import compiled
 
-    return _aot.exported(_forces_batch, "forces_at", point=True)
+    return compiled(_forces_batch, kind="point", store_name="forces_at", inline_under_trace=False)
 
 
 def forces_at(model, V, h, alpha, Q, eta, eta_dot, delta_e, phi):

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 
 from .. import gas, units
 from .._compile.fusion import materialise
-from .._compile.jit import top_jit
+from .._compile.jit import compiled
 from .._contracts.results import Regime, flag
 from .._contracts.safe import double_where
 from .._contracts.validate import check_range
@@ -88,7 +88,7 @@ class EngineResult(eqx.Module):
         T0_ratio_to_choking: the required T0_4/T0* on the station-3 Rayleigh line [-]; > 1 means
             thermal choking (kept finite as a diagnostic even where the point is invalid).
         phi_choke: equivalence ratio at which the combustor would just choke [-] (inf if never).
-        regime: int32 bit-or of :class:`jaxhsv._contracts.results.Regime` flags (0 = ok).
+        regime: int32 bit-or of :class:`jaxhsv.Regime` flags (0 = ok).
     """
 
     mdot: jax.Array
@@ -346,7 +346,7 @@ def _core(M_inf, p_inf, T_inf, delta_fb, phi, L_f, tau_1L, h_i, A_d, A_n, eta_c,
     )
 
 
-_core_jit = top_jit(_core)
+_core_jit = compiled(_core, filter=False)
 
 
 def _validate(
@@ -413,7 +413,7 @@ def scramjet_engine(
         gamma: ratio of specific heats [-], > 1 (calorically perfect gas, docs/contract.md §1).
 
     Returns:
-        :class:`EngineResult`. Invalid points (flags in ``jaxhsv._contracts.results.INVALID``: thermal
+        :class:`EngineResult`. Invalid points (``jaxhsv.is_valid(regime)`` False: thermal
         choking, inlet unstart, detached shock, Prandtl-Meyer limit, subsonic freestream,
         non-finite input) carry NaN in every physical output and their flags in ``regime``.
 
@@ -460,7 +460,7 @@ def _phi_max_core(M_inf, T_inf, delta_fb, tau_1L, A_d, eta_c, f_st, H_f, gamma):
     return r.phi_choke
 
 
-_phi_max_jit = top_jit(_phi_max_core)
+_phi_max_jit = compiled(_phi_max_core, filter=False)
 
 
 def max_phi_before_choking(

@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import numpy as np
 
-from jaxhsv._compile.jit import top_filter_jit
+from jaxhsv._compile.jit import compiled
 from jaxhsv._contracts import validate as _validate
 
 from ._basis import N_RIGID, basis_jax, quadrature_tables
@@ -111,7 +111,7 @@ class Modes(eqx.Module):
         return eta @ self.Phi1.astype(eta.dtype), eta @ self.Phi2.astype(eta.dtype)
 
 
-@top_filter_jit(point=True)
+@compiled(kind="point")
 def _eval_modes(md, xi, deriv):
     u = xi / md.length
     tol = 1e-6  # relative slack at the ends for rounding in callers' xi (ours)
@@ -147,7 +147,7 @@ def beam_matrices(beam: Beam):
     return mass, stiff
 
 
-@top_filter_jit(point=True)
+@compiled(kind="point")
 def _solve(beam: Beam, n_modes: int):
     mass, stiff = beam_matrices(beam)
     r = N_RIGID

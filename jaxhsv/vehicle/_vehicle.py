@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import units
-from .._compile.jit import point_filter_jit
+from .._compile.jit import compiled
 from .._contracts.validate import _fmt, is_concrete
 from ._params import PARAMETERS, coerce_value, range_error, resolve_name
 
@@ -621,4 +621,4 @@ def with_options(vehicle: Vehicle, **changes) -> Vehicle:
 
 # `geometry` as one compiled point program for `validate` (concrete vehicles): evaluated op by
 # op it dispatched about 17 small programs, each a persistent-cache read in a warm CLI call.
-_geometry_jit = point_filter_jit(geometry)
+_geometry_jit = compiled(geometry, kind="point", inline_under_trace=False)
