@@ -10,7 +10,8 @@ The library never changes that setting itself.
 
 Sub-packages: ``atmosphere``, ``gas``, ``structure``, ``vehicle``, ``aero``, ``propulsion``,
 ``models``, ``dynamics``, ``analysis``, ``data``, ``fitting``, ``plotting`` (lazy matplotlib),
-``report``, ``cli``. The names below are the curated public API.
+``report``, ``cli``, ``runtime``; reference numbers in ``units`` and ``paper`` (the paper's printed
+values). The names below are the curated public API.
 """
 
 __version__ = "0.1.0"
@@ -28,6 +29,7 @@ from . import (
     fitting as fitting,
     gas as gas,
     models as models,
+    paper as paper,
     propulsion as propulsion,
     structure as structure,
     units as units,

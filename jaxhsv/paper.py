@@ -1,4 +1,5 @@
-"""Every number the paper prints, one copy only, each named by its equation, section or table.
+"""The paper's reference numbers (public: ``jaxhsv.paper``): every number the paper prints that
+the library uses, one copy only, each named by its equation, section or table.
 
 "The paper" is *Modeling and Analysis of an Air-Breathing Flexible Hypersonic Vehicle*
 (docs/contract.md). Values are copied digit for digit
@@ -12,9 +13,30 @@ the values (``TABLE6_DROPPED``) and handled where the tables are used (``jaxhsv.
 
 Also here, clearly separated: Parker et al. (2007) published values [parker] that the report and
 the tests use as an independent check (``PARKER``). They are not the paper's numbers.
+
+docs/contract.md §13 lists what this module holds. Treat the values as read-only (they are
+plain Python floats, tuples and dicts, so no JAX array exists at import time).
 """
 
 from . import units
+
+
+__all__ = [
+    "DELTA_TAU_DEG",
+    "FITTING_ERRORS",
+    "OMEGA",
+    "PARKER",
+    "R2_ABOVE",
+    "TABLE1",
+    "TABLE2",
+    "TABLE3",
+    "TABLE4",
+    "TABLE5",
+    "TABLE6",
+    "TABLE6_DROPPED",
+    "TABLE7",
+    "TABLES_2_6",
+]
 
 
 # ------------------------------------------------------------------------------------- §3.1
@@ -44,8 +66,8 @@ TABLE1 = {
 
 
 # ---------------------------------------------------------------------------------- Tables 2-6
-# Coefficients of eq. 30 as printed, keyed by term name of ``jaxhsv.models._terms`` ("1" is the
-# constant C^0). Variables in Mach, rad and ft*slug^0.5. Row order: the paper's reading order.
+# Coefficients of eq. 30 as printed, keyed by the term names of ``jaxhsv.fitting.terms`` ("1" is
+# the constant C^0; a row's key is the printed coefficient's superscript, e.g. C_L^{alpha}). Variables in Mach, rad and ft*slug^0.5. Row order: the paper's reading order.
 
 #: Table 2: the coefficients of fits for the lift, C_L.
 TABLE2 = {
@@ -167,7 +189,8 @@ R2_ABOVE = 0.9
 
 # ------------------------------------------------------------------------------------- Table 7
 #: Table 7: trim at Mach 8, 85,000 ft height (units as printed: deg for the angles, eta in
-#: ft*slug^0.5, printed "ft*slug").
+#: ft*slug^0.5, printed "ft*slug"). Keys: "mach" and "h" [ft] the flight condition, then the
+#: rows alpha, delta_e, phi and eta = (eta1, eta2, eta3).
 TABLE7 = {
     "mach": 8.0,
     "h": 85000.0,

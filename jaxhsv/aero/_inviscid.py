@@ -18,7 +18,7 @@ class SurfaceState(eqx.Module):
     Attributes:
         p: static pressure [psf]; T: temperature [degR]; rho: density [slug/ft^3];
         a: speed of sound [ft/s]; M: Mach number [-]; V: speed [ft/s];
-        regime: int32 `jaxhsv._contracts.results.Regime` flags of the turn that produced it.
+        regime: int32 `jaxhsv.Regime` flags of the turn that produced it.
     """
 
     p: jax.Array

@@ -62,7 +62,7 @@ _UNITS = {
     "D": "-",
     "poles": "1/s",
     "result": "jaxhsv.analysis.TrimCode",
-    "regime": "jaxhsv._contracts.results.Regime bit flags",
+    "regime": "jaxhsv.Regime bit flags",
 }
 
 

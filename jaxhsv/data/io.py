@@ -60,7 +60,7 @@ UNITS = {
     "N2": "lbf*ft/ft per ft*slug^0.5",
     "N3": "lbf*ft/ft per ft*slug^0.5",
     "qbar": "lbf/ft^2",
-    "regime": "jaxhsv._contracts.results.Regime bit flags",
+    "regime": "jaxhsv.Regime bit flags",
     "C_L": "-",
     "C_D": "-",
     "C_T": "-",

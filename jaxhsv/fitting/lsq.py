@@ -246,7 +246,7 @@ def _solve_optax(Zw, yw, ridge, const_mask, *, gram, adam_steps, adam_lr, max_it
 
 
 def valid_mask(data) -> np.ndarray:
-    """Samples usable for fitting: no invalidating regime flag (``jaxhsv._contracts.results.INVALID``)."""
+    """Samples usable for fitting: no invalidating regime flag (``jaxhsv.is_valid``)."""
     arrays = data.arrays if hasattr(data, "arrays") else data
     if "regime" not in arrays:
         return np.ones(len(next(iter(arrays.values()))), dtype=bool)

@@ -131,7 +131,7 @@ class FPMBreakdown(Breakdown):
             (mass flow, thrust, nozzle exit, combustor, ``stations``: `Stations` of shape
             ``(6,)`` each, its own regime flags).
 
-    Invalid points (flags in ``jaxhsv._contracts.results.INVALID``) are NaN in every float field.
+    Invalid points (``jaxhsv.is_valid(regime)`` False) are NaN in every float field.
     """
 
     Fx: jax.Array

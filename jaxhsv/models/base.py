@@ -41,7 +41,7 @@ class Forces(eqx.Module):
         M: pitching moment about the CG, nose-up positive [lbf*ft/ft] (includes the thrust moment).
         N: generalised forces of the elastic modes, shape (n_modes,) [lbf*ft/ft per (ft*slug^0.5)
            -- i.e. such that eta_ddot_i = ... + N_i].
-        regime: int32 bit flags of `jaxhsv._contracts.results.Regime` (0 = ok).
+        regime: int32 bit flags of `jaxhsv.Regime` (0 = ok).
         breakdown: the model's typed breakdown, a `Breakdown` (`jaxhsv.models.FPMBreakdown`,
             `jaxhsv.models.COMBreakdown`, `jaxhsv.models.ParkerBreakdown`), or None. Its arrays
             have the batch shape of L in front of the shapes its docstring gives.

@@ -24,8 +24,19 @@ import numpy as np
 
 from .. import paper as _paper
 from . import _render
-from ._com_fit import render_com_extended, step_com_extended
-from ._flex import FlexResult, render_flex, step_flex
+from ._com_fit import (
+    ComExtendedResult as ComExtendedResult,  # every step's result type is importable from here
+    render_com_extended,
+    step_com_extended,
+)
+from ._flex import (
+    DeflectionResult as DeflectionResult,
+    Figure6Result as Figure6Result,
+    FlexResult,
+    LongPeriodResult as LongPeriodResult,
+    render_flex,
+    step_flex,
+)
 from ._markdown import AGREES, CALIBRATED, DIFFERS, PAPER_INCONSISTENT, Report, html_problems
 from ._results import (
     AeroResult,
