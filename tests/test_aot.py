@@ -176,7 +176,7 @@ def test_envelope_program_is_stored_and_equals_the_jit(store):
     from jaxhsv.analysis import _trim, trim_envelope
 
     model = get_model("parker-com")
-    res = trim_envelope(model, machs=[7.0, 8.0], altitudes=[80000.0, 85000.0])
+    res = trim_envelope(model, mach=[7.0, 8.0], altitude=[80000.0, 85000.0])
     (name,) = [
         f for f in os.listdir(store) if f.startswith("trim_flat_core-") and f.endswith(".jaxexp")
     ]

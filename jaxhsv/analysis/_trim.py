@@ -855,10 +855,10 @@ _envelope_core = compiled(_envelope_core_impl, kind="bulk", store_name="trim_env
 
 def trim_envelope(
     model: AbstractModel,
-    machs=None,
-    altitudes=None,
+    mach=None,
+    altitude=None,
     *,
-    velocities=None,
+    velocity=None,
     bounds: TrimBounds | None = None,
     max_steps: int = 100,
     solver=None,
@@ -878,9 +878,9 @@ def trim_envelope(
 
     Args:
         model: any ``AbstractModel``.
-        machs: Mach numbers, shape (n_m,) (each > 1); or give ``velocities`` [ft/s] instead.
-        altitudes: geometric altitudes [ft], shape (n_h,), within -16,404 ... 282,152 ft.
-        velocities: airspeeds [ft/s], shape (n_m,), instead of ``machs``.
+        mach: Mach numbers, shape (n_m,) (each > 1); or give ``velocity`` [ft/s] instead.
+        altitude: geometric altitudes [ft], shape (n_h,), within -16,404 ... 282,152 ft.
+        velocity: airspeeds [ft/s], shape (n_m,), instead of ``mach``.
         bounds, max_steps, solver, tol: as for ``trim``.
         retry: re-solve failed points from the default guess.
         dtype: float dtype of the solve (default: float64 if x64 is enabled, else float32);
@@ -896,18 +896,20 @@ def trim_envelope(
     References:
         docs/contract.md §10 ("vmappable over an envelope").
     """
-    if (machs is None) == (velocities is None):
-        raise ValueError("give exactly one of machs= or velocities= (ft/s)")
-    alts = np.atleast_1d(np.asarray(altitudes, dtype=float))
-    check_range("altitudes", alts, -16404.0, 282152.0, unit="ft")
-    if machs is not None:
-        ms = np.atleast_1d(np.asarray(machs, dtype=float))
-        check_range("machs", ms, 1.0, None, lo_open=True)
+    if (mach is None) == (velocity is None):
+        raise ValueError("give exactly one of mach= or velocity= (ft/s)")
+    if altitude is None:
+        raise ValueError("altitude= (ft) is required")
+    alts = np.atleast_1d(np.asarray(altitude, dtype=float))
+    check_range("altitude", alts, -16404.0, 282152.0, unit="ft")
+    if mach is not None:
+        ms = np.atleast_1d(np.asarray(mach, dtype=float))
+        check_range("mach", ms, 1.0, None, lo_open=True)
         a = np.asarray(_speed_of_sound_grid(model, jnp.asarray(alts)))
         V_grid = ms[:, None] * a[None, :]
     else:
-        vs = np.atleast_1d(np.asarray(velocities, dtype=float))
-        check_range("velocities", vs, 0.0, None, lo_open=True, unit="ft/s")
+        vs = np.atleast_1d(np.asarray(velocity, dtype=float))
+        check_range("velocity", vs, 0.0, None, lo_open=True, unit="ft/s")
         V_grid = np.broadcast_to(vs[:, None], (vs.size, alts.size))
     h_grid = np.broadcast_to(alts[None, :], V_grid.shape)
     bounds = TrimBounds() if bounds is None else bounds

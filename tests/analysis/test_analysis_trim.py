@@ -159,8 +159,14 @@ def test_envelope_matches_pointwise_and_flags_infeasible(model, res, tmp_path):
     # vmap/scan == loop of single trims
     single = trim(model, mach=7.0, altitude=H0)
     np.testing.assert_allclose(env.unknowns[1, 0], single.unknowns, rtol=1e-9)
-    with pytest.raises(ValueError, match="machs"):
+    with pytest.raises(ValueError, match="mach"):
         trim_envelope(model, [0.5, 8.0], [H0])
+    # the same grid by keyword, in airspeed: velocity= V = M a (the Mach rows' speeds)
+    a = np.asarray(model.speed_of_sound(alts))
+    by_v = trim_envelope(model, velocity=machs * a[0], altitude=alts[:1])
+    np.testing.assert_allclose(by_v.unknowns[:, 0], env.unknowns[:, 0], rtol=1e-9)
+    with pytest.raises(ValueError, match="exactly one of mach= or velocity="):
+        trim_envelope(model, machs, alts, velocity=[V0])
     from jaxhsv.plotting.trim import plot_trim_map
 
     out = plot_trim_map(env, machs, alts, tmp_path / "map.png")
