@@ -9,6 +9,7 @@ import json
 import os
 import platform
 import re
+import sys
 import time
 
 import numpy as np
@@ -151,3 +152,23 @@ def save(rows, path):
     with open(tmp, "w") as f:
         json.dump(payload, f, indent=2)
     os.replace(tmp, path)
+
+
+def child_main(child, run):
+    """The ``__main__`` of a benchmark module whose rows run in fresh processes: ``--child NAME``
+    prints one row (``child(NAME)``) as JSON on stdout for the parent; otherwise the module's
+    ``run(quick=..., programs=...)`` rows (``--quick``; ``--programs NAME ...`` for some rows
+    only, where ``run`` takes them)."""
+    argv = sys.argv[1:]
+    if len(argv) == 2 and argv[0] == "--child":
+        os.environ.setdefault("JAX_ENABLE_X64", "1")
+        print(json.dumps(child(argv[1])))
+        return
+    kw = {"quick": "--quick" in argv}
+    if "--programs" in argv:
+        import inspect
+
+        if "programs" not in inspect.signature(run).parameters:
+            raise SystemExit("this benchmark runs all its rows; --programs is not an option")
+        kw["programs"] = argv[argv.index("--programs") + 1:]
+    print(json.dumps(run(**kw), indent=1))

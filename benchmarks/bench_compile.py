@@ -364,11 +364,6 @@ def run(quick: bool = False, programs=None):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--child":
-        os.environ.setdefault("JAX_ENABLE_X64", "1")
-        print(json.dumps(child(sys.argv[2])))
-    else:
-        # --programs NAME ...: only those programs (no whole-command rows), JSON on stdout
-        progs = sys.argv[sys.argv.index("--programs") + 1:] if "--programs" in sys.argv else None
-        rows = run(quick="--quick" in sys.argv, programs=progs)
-        print(json.dumps(rows, indent=1))
+    from benchmarks._harness import child_main
+
+    child_main(child, run)

@@ -154,9 +154,6 @@ def run(quick: bool = False, programs=None):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--child":
-        os.environ.setdefault("JAX_ENABLE_X64", "1")
-        print(json.dumps(child(sys.argv[2])))
-    else:
-        progs = sys.argv[sys.argv.index("--programs") + 1:] if "--programs" in sys.argv else None
-        print(json.dumps(run(quick="--quick" in sys.argv, programs=progs), indent=1))
+    from benchmarks._harness import child_main
+
+    child_main(child, run)

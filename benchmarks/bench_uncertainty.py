@@ -153,8 +153,6 @@ def run(quick: bool = False):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--child":
-        os.environ.setdefault("JAX_ENABLE_X64", "1")
-        print(json.dumps(child(sys.argv[2])))
-    else:
-        print(json.dumps(run(quick="--quick" in sys.argv), indent=1))
+    from benchmarks._harness import child_main
+
+    child_main(child, run)

@@ -2,22 +2,17 @@
 tuning lowers the cost on initial states it was not trained on (Parker's COM); on the FPM, its
 default model, the fixed step resolves the closed loop and every rollout stays valid."""
 
-import importlib.util
 
 import numpy as np
 import pytest
-from _helpers import ROOT
+from _helpers import load_script
 
 from jaxhsv.analysis import linearize, trim
 from jaxhsv.models.parker import ParkerCOM
 
 
 def _example():
-    path = ROOT / "examples" / "lqr_tuning.py"
-    spec = importlib.util.spec_from_file_location("lqr_tuning", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("examples/lqr_tuning.py")
 
 
 @pytest.mark.slow

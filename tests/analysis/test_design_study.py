@@ -2,12 +2,11 @@
 differences of re-solved trims; the results file against a fresh trim of the final vehicle, the
 two first gradients against each other, and the failure path (docs/design_study.md)."""
 
-import importlib.util
 import json
 
 import numpy as np
 import pytest
-from _helpers import ROOT
+from _helpers import load_script
 
 from jaxhsv.analysis import classify_modes, linearize, trim
 from jaxhsv.models.fpm import PhysicsModel
@@ -16,11 +15,7 @@ from jaxhsv.vehicle import apply_overrides, calibrated_vehicle
 
 
 def _example():
-    path = ROOT / "examples" / "design_study.py"
-    spec = importlib.util.spec_from_file_location("design_study", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("examples/design_study.py")
 
 
 def _strict(text):

@@ -1,13 +1,11 @@
 """scripts/eigen_sensitivity.py: eigenvalue sensitivities through the trim by
 AD equal central differences of re-solved trims and re-computed eigenvalues."""
 
-import importlib.util
-import os
 
 import equinox as eqx
 import numpy as np
 import pytest
-from _helpers import ROOT
+from _helpers import load_script
 
 from jaxhsv.analysis import linearize, poles, trim
 from jaxhsv.models.fpm import PhysicsModel
@@ -15,11 +13,7 @@ from jaxhsv.vehicle import calibrated_vehicle
 
 
 def _load_script():
-    spec = importlib.util.spec_from_file_location(
-        "eigen_sensitivity", os.path.join(ROOT, "scripts", "eigen_sensitivity.py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("scripts/eigen_sensitivity.py")
 
 
 def _sp_root(x_cg):
