@@ -138,6 +138,30 @@ def _programs(name):
     raise ValueError(name)
 
 
+def staged(fn, args, repeat):
+    """Trace, lower, compile and run the jitted ``fn`` on ``args`` stage by stage: the stages'
+    objects, their start/end times ``t`` (trace start, lower start, compile start, first run
+    start, first run end), the first call's result and the best of ``repeat`` later runs."""
+    import jax
+
+    t = [time.perf_counter()]
+    traced = fn.trace(*args)
+    t.append(time.perf_counter())
+    lowered = traced.lower()
+    t.append(time.perf_counter())
+    compiled = lowered.compile()
+    t.append(time.perf_counter())
+    value = jax.block_until_ready(compiled(*args))
+    t.append(time.perf_counter())
+    best = float("inf")
+    for _ in range(repeat):
+        s = time.perf_counter()
+        jax.block_until_ready(compiled(*args))
+        best = min(best, time.perf_counter() - s)
+    return {"traced": traced, "lowered": lowered, "compiled": compiled, "t": t,
+            "value": value, "run_s": best}
+
+
 def child(name, repeat=5):
     import resource
 
@@ -145,19 +169,9 @@ def child(name, repeat=5):
 
     jax.config.update("jax_enable_x64", True)
     fn, args, npts = _programs(name)
-    t0 = time.perf_counter()
-    traced = fn.trace(*args)
-    t1 = time.perf_counter()
-    lowered = traced.lower()
-    t2 = time.perf_counter()
-    compiled = lowered.compile()
-    t3 = time.perf_counter()
-    jax.block_until_ready(compiled(*args))
-    best = float("inf")
-    for _ in range(repeat):
-        s = time.perf_counter()
-        jax.block_until_ready(compiled(*args))
-        best = min(best, time.perf_counter() - s)
+    st = staged(fn, args, repeat)
+    traced, lowered, compiled, best = st["traced"], st["lowered"], st["compiled"], st["run_s"]
+    t0, t1, t2, t3 = st["t"][:4]
     extra = {}
     if name in ("rollout_200_grad", "rollout_200_grad_fast"):
         extra = _ratio_to_forward(compiled, args)

@@ -22,7 +22,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 
 PROGRAMS = ("composed_value", "composed_value_fast", "composed_jacfwd", "composed_jacfwd_fast",
@@ -61,26 +60,15 @@ def _program(name):
 def child(name):
     import jax
 
-    from benchmarks.bench_compile import _count_eqns, _peak_rss_mb
+    from benchmarks.bench_compile import _count_eqns, _peak_rss_mb, staged
 
     jax.config.update("jax_enable_x64", True)
     import resource
 
     fn, args = _program(name)
-    t0 = time.perf_counter()
-    traced = fn.trace(*args)
-    t1 = time.perf_counter()
-    lowered = traced.lower()
-    t2 = time.perf_counter()
-    compiled = lowered.compile()
-    t3 = time.perf_counter()
-    value = jax.block_until_ready(compiled(*args))
-    t4 = time.perf_counter()
-    best = float("inf")
-    for _ in range(3):
-        s = time.perf_counter()
-        jax.block_until_ready(compiled(*args))
-        best = min(best, time.perf_counter() - s)
+    st = staged(fn, args, 3)
+    traced, lowered, best, value = st["traced"], st["lowered"], st["run_s"], st["value"]
+    t0, t1, t2, t3, t4 = st["t"]
     return {"name": name, "jaxpr_eqns": _count_eqns(traced.jaxpr.jaxpr),
             "stablehlo_lines": len(lowered.as_text().splitlines()),
             "trace_s": t1 - t0, "lower_s": t2 - t1, "compile_s": t3 - t2,
