@@ -198,6 +198,13 @@ def test_chunked_envelope_resume_refuses_another_job(tmp_path):
         )
 
 
+def _wait_until(proc, ready, timeout=300.0):
+    """Poll ``ready()`` every 5 ms until it holds, ``proc`` has ended, or ``timeout`` s pass."""
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end and proc.poll() is None and not ready():
+        time.sleep(0.005)
+
+
 def _kill_worker_mid_run(cmd, pdir, n_chunks, min_chunks, tmp):
     """Start ``cmd``; once ``min_chunks`` chunk files exist (fewer than all), SIGKILL process 1
     (its pid from its marker file). Returns (completed process, seconds from kill to exit,
@@ -206,12 +213,8 @@ def _kill_worker_mid_run(cmd, pdir, n_chunks, min_chunks, tmp):
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          env=dict(os.environ, TMPDIR=str(tmp)))
     marker = dist.marker_path(pdir, 1)
-    t_end = time.monotonic() + 300
-    while time.monotonic() < t_end and p.poll() is None:
-        k = len(glob.glob(os.path.join(pdir, "chunk_*.npz")))
-        if k >= min_chunks and os.path.exists(marker):
-            break
-        time.sleep(0.005)
+    _wait_until(p, lambda: len(glob.glob(os.path.join(pdir, "chunk_*.npz"))) >= min_chunks
+                and os.path.exists(marker))
     assert p.poll() is None, "the run ended before the worker could be killed"
     with open(marker) as f:
         pid = json.load(f)["pid"]
@@ -294,11 +297,8 @@ def test_dead_worker_without_launcher_fails_within_heartbeat_timeout(tmp_path):
             env=env,
         )
         pdir = str(out) + ".partial"
-        t_end = time.monotonic() + 300
-        while time.monotonic() < t_end and main.poll() is None:
-            if os.path.exists(dist.marker_path(pdir, 1)):  # the worker is in its chunk loop
-                break
-            time.sleep(0.005)
+        # until the worker is in its chunk loop
+        _wait_until(main, lambda: os.path.exists(dist.marker_path(pdir, 1)))
         worker.kill()
         t0 = time.monotonic()
         _, err = main.communicate(timeout=BOUND_S)
@@ -332,11 +332,8 @@ def test_dead_process_0_ends_the_worker_with_one_line(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     try:
         pdir = str(out) + ".partial"
-        t_end = time.monotonic() + 300
-        while time.monotonic() < t_end and worker.poll() is None:
-            if os.path.exists(dist.marker_path(pdir, 1)):  # the worker is in its chunk loop
-                break
-            time.sleep(0.005)
+        # until the worker is in its chunk loop
+        _wait_until(worker, lambda: os.path.exists(dist.marker_path(pdir, 1)))
         main.kill()
         t0 = time.monotonic()
         _, err = worker.communicate(timeout=BOUND_S)
