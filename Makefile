@@ -5,18 +5,25 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# `make demo` needs the package and its runtime dependencies only; the test extra (pytest,
+# playwright, the independent oracles) is installed by the targets that run tests.
+RUNTIME_STAMP := $(VENV)/.installed-runtime
 
 .PHONY: demo test test-fast lint bench venv clean
 
-$(STAMP): pyproject.toml
+$(RUNTIME_STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e .
+	@touch $(RUNTIME_STAMP)
+
+$(STAMP): pyproject.toml $(RUNTIME_STAMP)
 	$(BIN)/python -m pip install -q -e ".[test]"
 	@touch $(STAMP)
 
 venv: $(STAMP)
 
-demo: $(STAMP)
+demo: $(RUNTIME_STAMP)
 	$(BIN)/jaxhsv reproduce --out out
 
 # One xdist session over the fast suite and the slow-marked checks together (heaviest first,
