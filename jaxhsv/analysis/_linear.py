@@ -233,14 +233,7 @@ def transmission_zeros(ss: StateSpace, input="delta_e", output="V") -> np.ndarra
     j = _index(ss.inputs, input, "input")
     i = _index(ss.outputs, output, "output")
     A = np.asarray(ss.A, float)
-    n = A.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A
-    M[:n, n] = np.asarray(ss.B, float)[:, j]
-    M[n, :n] = np.asarray(ss.C, float)[i]
-    M[n, n] = float(np.asarray(ss.D)[i, j])
-    E = np.zeros((n + 1, n + 1))
-    E[:n, :n] = np.eye(n)
+    M, E = rosenbrock_pencil(A, ss.B, ss.C, ss.D, j, i)
     # Balance the pencil columns/rows for accuracy (states have very different units).
     s = _balance_scale(A)
     Ts = np.diag(np.concatenate([s, [1.0]]))
@@ -253,6 +246,22 @@ def transmission_zeros(ss: StateSpace, input="delta_e", output="V") -> np.ndarra
     z = alpha[finite] / beta[finite]
     z = z[np.abs(z) < 1e8]
     return sort_roots(z)
+
+
+def rosenbrock_pencil(A, B, C, D, j, i):
+    """The SISO Rosenbrock system matrix pencil (M, E) of input ``j`` to output ``i``:
+    M = [[A, b_j], [c_i, d_ij]], E = diag(I, 0), whose finite generalised eigenvalues are the
+    transmission zeros (``transmission_zeros``; their derivatives in ``sensitivity``)."""
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = np.asarray(B, float)[:, j]
+    M[n, :n] = np.asarray(C, float)[i]
+    M[n, n] = float(np.asarray(D)[i, j])
+    E = np.zeros((n + 1, n + 1))
+    E[:n, :n] = np.eye(n)
+    return M, E
 
 
 def _balance_scale(A):

@@ -44,7 +44,8 @@ from .._compile.jit import compiled
 from .._contracts.validate import is_concrete
 from ..dynamics._eom import eom_jacobian
 from ..units import RAD
-from ._linear import StateSpace, _output_matrix, classify_modes, sort_roots
+from ..vehicle._vehicle import _get_path
+from ._linear import StateSpace, _output_matrix, classify_modes, rosenbrock_pencil, sort_roots
 from ._trim import TrimResult, _residual_scale, _unknown_maps, trim
 
 
@@ -83,29 +84,24 @@ def _parameter_names(vehicle) -> list[str]:
 
 def _resolve(vehicle, name: str):
     """(canonical dotted path, index or None, leaf) of a parameter name (``x_cg``,
-    ``beam.ei[3]``), with aliases resolved by the vehicle module when it defines them."""
+    ``beam.ei[3]``, or an alias of ``jaxhsv.vehicle.ALIASES`` such as ``tau_2``)."""
     if not isinstance(name, str):
         raise ValueError(f"wrt entry {name!r} must be a parameter name (a string)")
     m = _NAME.match(name.strip())
     if m is None:
         raise ValueError(f"wrt={name!r} is not a parameter name (expected e.g. 'x_cg' or "
                          "'beam.ei[3]')")
+    from ..vehicle import ALIASES
+
     path, idx = m.group(1), m.group(2)
-    try:
-        from ..vehicle import resolve_alias
-    except ImportError:
-        resolve_alias = None
-    if resolve_alias is not None:
-        path = resolve_alias(path)
+    path = ALIASES.get(path, path)
     valid = _parameter_names(vehicle)
     if path not in valid:
         close = difflib.get_close_matches(path, valid, n=4, cutoff=0.5)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
         raise ValueError(f"wrt={name!r} is not a differentiable vehicle parameter{hint} "
                          f"(valid: {', '.join(valid)})")
-    leaf = vehicle
-    for part in path.split("."):
-        leaf = getattr(leaf, part)
+    leaf = _get_path(vehicle, path)
     size = int(np.size(leaf))
     if idx is None and size != 1:
         raise ValueError(f"wrt={name!r} is an array of {size} entries: name one entry, e.g. "
@@ -119,17 +115,11 @@ def _tangent(vehicle, path, idx):
     """The vehicle-shaped tangent that is zero except a unit entry at ``path[idx]``."""
     params = eqx.filter(vehicle, eqx.is_inexact_array)
     zeros = jax.tree_util.tree_map(jnp.zeros_like, params)
-    get = lambda v: _get(v, path)
+    get = lambda v: _get_path(v, path)
     old = get(zeros)
     flat = np.zeros(int(np.size(old)))
     flat[0 if idx is None else idx] = 1.0
     return eqx.tree_at(get, zeros, jnp.asarray(flat.reshape(np.shape(old)), old.dtype))
-
-
-def _get(obj, path):
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return obj
 
 
 def _h_jvp_impl(vehicle, x, u, t_params, t_x, t_u):
@@ -209,10 +199,7 @@ def _zero_and_derivative(A, B, C, dA, dB, j_in=0, i_out=0):
     import scipy.linalg
 
     n = A.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n], M[:n, n], M[n, :n] = A, B[:, j_in], C[i_out]
-    E = np.zeros((n + 1, n + 1))
-    E[:n, :n] = np.eye(n)
+    M, E = rosenbrock_pencil(A, B, C, np.zeros((C.shape[0], B.shape[1])), j_in, i_out)
     lam, W, V = scipy.linalg.eig(M, E, left=True, right=True)
     finite = np.isfinite(lam) & (np.abs(lam) < 1e8)
     if not finite.any():

@@ -240,8 +240,8 @@ class TrimResult(eqx.Module):
         for i, (nm, k, unit) in enumerate((("alpha", RAD, " deg"), ("delta_e", RAD, " deg"),
                                            ("phi", 1.0, ""))):
             v = float(getattr(self, nm))
-            s = 2.0 * (v - lo[i]) / (hi[i] - lo[i]) - 1.0
-            if abs(s) > 1.0 - 1e-2:
+            s = _bound_position(v, lo[i], hi[i])
+            if abs(s) > _AT_BOUND:
                 side, b = ("upper", hi[i]) if s > 0 else ("lower", lo[i])
                 out.append(f"{nm} = {v * k:.5g}{unit} is at its {side} bound {b * k:.5g}{unit}")
         return out
@@ -297,6 +297,16 @@ def residual_names(n_modes: int) -> tuple[str, ...]:
     )
 
 
+#: |position| (``_bound_position``) beyond which an unknown counts as pinned at its bound: the
+#: AT_BOUND result code and the message that names the pinned unknown use the same test.
+_AT_BOUND = 1.0 - 1e-2
+
+
+def _bound_position(p, lo, hi):
+    """Where the bounded unknowns p (alpha, delta_e, phi) sit in (lo, hi): -1 at lo, +1 at hi."""
+    return 2.0 * (p - lo) / (hi - lo) - 1.0
+
+
 def _to_phys(z, lo, hi):
     """Bounded reparameterisation p = lo + (hi - lo)(1 + tanh z)/2 on the first 3 unknowns."""
     b = lo + (hi - lo) * 0.5 * (1.0 + jnp.tanh(z[:3]))
@@ -304,7 +314,7 @@ def _to_phys(z, lo, hi):
 
 
 def _to_z(p, lo, hi):
-    s = 2.0 * (p[:3] - lo) / (hi - lo) - 1.0
+    s = _bound_position(p[:3], lo, hi)
     eps = jnp.finfo(s.dtype).eps
     s = jnp.clip(s, -1.0 + 8 * eps, 1.0 - 8 * eps)
     return jnp.concatenate([jnp.arctanh(s), p[3:]])
@@ -607,8 +617,8 @@ def _finish(model, V, h, z, ev, iters, max_steps_hit, lo, hi, tol) -> TrimResult
     absr = jnp.abs(ev.r)
     norm = jnp.max(jnp.where(jnp.isfinite(absr), absr, jnp.inf))
     worst = jnp.argmax(jnp.where(jnp.isfinite(absr), absr, jnp.inf)).astype(jnp.int32)
-    s = 2.0 * (p_sg[:3] - lo) / (hi - lo) - 1.0
-    at_bound = jnp.any(jnp.abs(s) > 1.0 - 1e-2)
+    s = _bound_position(p_sg[:3], lo, hi)
+    at_bound = jnp.any(jnp.abs(s) > _AT_BOUND)
     finite = jnp.all(jnp.isfinite(p_sg)) & jnp.isfinite(norm)
     small = norm <= tol
     regime = ev.regime

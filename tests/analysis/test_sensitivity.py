@@ -93,6 +93,17 @@ def test_values_are_the_trim_and_its_modes(sens):
     assert sens.dA.shape == (3, 11, 11) and sens.dB.shape == (3, 11, 2)
 
 
+def test_aliases_name_the_same_parameter(fpm_model):
+    """The paper's symbol tau_2 (an alias of the lower forebody angle tau_1L) differentiates
+    the same parameter."""
+    a = sensitivity(fpm_model, ["tau_2"], **COND)
+    b = sensitivity(fpm_model, ["tau_1L"], **COND)
+    assert a.wrt == ("tau_2",)
+    for key, d in b.derivatives.items():
+        np.testing.assert_array_equal(a.derivatives[key], d)
+    assert abs(b.derivatives["alpha_deg"][0]) > 0
+
+
 def test_bad_requests_name_their_cause(fpm_model):
     m = fpm_model
     with pytest.raises(ValueError, match="did you mean x_cg"):
