@@ -1,8 +1,6 @@
 """``jaxhsv sensitivity``: exact derivatives of the trim and the stability quantities with
 respect to vehicle parameters (docs/analysis.md, "Design sensitivities")."""
 
-import math
-
 from ._common import print_json
 from ._trimargs import add_condition_args, check_condition_args, print_trim, trim_dict
 
@@ -23,11 +21,6 @@ def add_parser(subparsers):
                    help="a vehicle parameter (repeatable): a dotted name as in `jaxhsv vehicle`"
                    ", e.g. x_cg, m, beam.ei[3]")
     p.set_defaults(func=run)
-
-
-def _num(v):
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 def run(args):
@@ -54,13 +47,11 @@ def run(args):
     out = {
         "trim": trim_dict(s.trim, model),
         "wrt": list(s.wrt),
-        "values": {k: _num(v) for k, v in s.values.items()},
+        "values": s.values,
         "units": {k: OUTPUT_UNITS.get(k, "") for k in s.values},
-        "outputs": {k: {n: _num(d) for n, d in zip(s.wrt, s.derivatives[k])}
-                    for k in s.values},
-        "poles": [[_num(p.real), _num(p.imag)] for p in s.poles],
-        "dpoles": {n: [[_num(d.real), _num(d.imag)] for d in s.dpoles[:, j]]
-                   for j, n in enumerate(s.wrt)},
+        "outputs": {k: dict(zip(s.wrt, s.derivatives[k])) for k in s.values},
+        "poles": s.poles,  # print_json: complex as [re, im], non-finite as null
+        "dpoles": {n: s.dpoles[:, j] for j, n in enumerate(s.wrt)},
     }
     if args.json:
         print_json(out)
