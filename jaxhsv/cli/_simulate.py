@@ -99,17 +99,6 @@ def _finite_or_none(v):
     return v if np.isfinite(v) else None
 
 
-def _nan_to_none(obj):
-    """NaN/inf floats (e.g. the final state of a rollout that went NaN) as null for JSON."""
-    if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_nan_to_none(v) for v in obj]
-    if isinstance(obj, float):
-        return _finite_or_none(obj)
-    return obj
-
-
 def _lqr_design(args, model, r):
     """LQR gain at the trim and the step it needs: (K, info dict for the output, dt)."""
     from ..analysis import bryson, linearize, lqr
@@ -292,7 +281,7 @@ def run(args):
         "feedback": fb_info,
     }
     if args.json:
-        print_json(_nan_to_none(out))
+        print_json(out)  # non-finite numbers (a rollout that went NaN) as null
     else:
         print_trim(r, model)
         if fb_info["type"] == "lqr":

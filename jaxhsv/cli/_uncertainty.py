@@ -6,7 +6,7 @@ import math
 import os
 import time
 
-from ._common import add_vehicle_arg, vehicle_from_args
+from ._common import add_vehicle_arg, print_json, to_jsonable, vehicle_from_args
 
 
 def add_parser(subparsers):
@@ -184,7 +184,7 @@ def run(args):
         "file": os.fspath(args.out) if args.out else None,
     }
     if args.json:
-        print(json.dumps(_strict(out), indent=2, allow_nan=False))
+        print_json(out)
     else:
         _print_text(out, args, written)
     return 0 if samples.n_converged else 1
@@ -197,23 +197,6 @@ def _concat(a, b):
 
     return jax.tree_util.tree_map(
         lambda x, y: jnp.concatenate([x, y]) if eqx.is_array(x) else x, a, b)
-
-
-def _strict(obj):
-    """JSON-able with None for NaN/inf (strict JSON)."""
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _strict(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_strict(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
 
 
 def _write_npz(path, samples, nominal, smp, record, failures):
@@ -234,7 +217,7 @@ def _write_npz(path, samples, nominal, smp, record, failures):
         "percent": np.asarray(smp.percent, float),
         **arrays,
         **{f"nominal_{k}": v[0] for k, v in nominal.arrays().items() if k != "mode_names"},
-        "header": np.array(json.dumps(_strict({
+        "header": np.array(json.dumps(to_jsonable({
             "format": "jaxhsv-uncertainty", "format_version": 1,
             "arguments": record, "failures": failures,
             "velocity_fps": samples.V, "altitude_ft": samples.h,
