@@ -2,7 +2,7 @@
 
 docs/contract.md §11. Target (Mach 8, 85,000 ft): alpha = 0.5758 deg, delta_e = 7.9968 deg,
 phi = 0.51914, eta = (-0.15266, -0.013716, -0.0019934) ft*slug^0.5 (goal: 1 % on alpha, delta_e,
-phi and 5 % on eta). The beam stays as calibrated to eq. 27 (``calibrated_beam()``).
+phi and 5 % on eta). The beam keeps the shapes calibrated to eq. 27 (``calibrated_beam()``).
 
 Method (gradient-based, through the differentiable trim, by the implicit function theorem):
 - One compiled function F(p, theta) returns the scaled trim residual r (the one
@@ -22,10 +22,16 @@ Writes ``jaxhsv/vehicle/calibrated_vehicle.json`` (``--write``) in the format th
 
     python scripts/calibrate_trim.py [--iters 20] [--write]
 
+The vehicle's one mass m is also the structure's total mass, so the beam's stiffness level is
+scaled with m during the fit (``ei_per_mass``): the eq. 27 frequencies hold whatever m it picks,
+and ``beam.ei`` is written with the other parameters. The fit starts from the literature vehicle
+with the eq. 27 beam, not from the committed calibration, so a rerun reproduces it.
+
 Achieved (`--iters 30`, eta weight 0; the provenance of calibrated_vehicle.json holds the
 errors): alpha +0.003 %, delta_e +0.003 %, phi -0.0001 %
-(m 319.59 slug/ft, x_cg 59.200 ft, z_cg 1.0005 ft, c_e 16.241 ft, x_hinge 84.368 ft,
-eta_c 0.6593, T_wall 1743.0 degR); eta = (0.3765, -0.0999, 0.0174) versus Table 7's
+(m 319.82 slug/ft, x_cg 59.164 ft, z_cg 1.0002 ft, c_e 16.245 ft, x_hinge 84.393 ft,
+eta_c 0.6586, T_wall 1742.2 degR, beam.ei 2.0954e8 lbf ft^2/ft); eta = (0.3643, -0.0965,
+0.0168) versus Table 7's
 (-0.15266, -0.013716, -0.0019934): not reached. With eta weight 1 the fit pinned x_cg, c_e,
 x_hinge and T_wall at their bounds and still missed delta_e by 12 % and eta1 by 60 %.
 """
@@ -83,18 +89,44 @@ def _get(obj, path):
     return obj
 
 
-def build(vehicle_name="calibrated"):
-    from jaxhsv.analysis._trim import _scaled_residual
-    from jaxhsv.models.registry import get_model
+def start_vehicle():
+    """The starting point: the literature vehicle with the eq. 27 beam (``calibrated_beam()``),
+    without any earlier trim calibration, so a rerun does not depend on the committed file."""
+    from jaxhsv.structure import calibrated_beam
+    from jaxhsv.vehicle import make_vehicle
 
-    model = get_model("fpm", vehicle=vehicle_name)
+    return make_vehicle(calibrated_beam())
+
+
+def ei_per_mass(vehicle):
+    """EI0 / m of the starting vehicle [lbf ft^2/ft per slug/ft].
+
+    The vehicle's one mass m is also the structure's total mass, so a change of m alone would
+    move the frequencies (omega ~ 1/sqrt(m)). The calibration holds eq. 27 by scaling the beam's
+    stiffness level with m (same shapes, EI/m fixed): the frequencies stay those of the beam
+    calibration exactly whatever m the fit picks."""
+    return float(vehicle.beam.ei) / float(vehicle.m)
+
+
+def build():
+    from jaxhsv.analysis._trim import _scaled_residual
+    from jaxhsv.models.fpm import PhysicsModel
+
+    model = PhysicsModel(start_vehicle())
     V = float(MACH * np.asarray(model.speed_of_sound(jnp.asarray(ALT))))
     paths = [p for p, _, _ in PARAMS]
     theta0 = np.array([float(_get(model.vehicle, p)) for p in paths])
+    k_ei = ei_per_mass(model.vehicle)
+    i_m = paths.index("m")
 
     def with_theta(theta):
-        return eqx.tree_at(lambda m: tuple(_get(m.vehicle, p) for p in paths), model,
-                           tuple(theta[i] for i in range(len(paths))))
+        # A new PhysicsModel of the changed vehicle: the model's modes and surfaces are built
+        # from the vehicle when it is made, so changing model.vehicle in place would leave them
+        # those of the start.
+        vals = tuple(theta[i] for i in range(len(paths))) + (k_ei * theta[i_m],)
+        veh = eqx.tree_at(lambda v: tuple(_get(v, p) for p in paths) + (v.beam.ei,),
+                          model.vehicle, vals)
+        return PhysicsModel(veh)
 
     def res(p, theta):
         return _scaled_residual(with_theta(theta), V, ALT, p)[0]
@@ -104,7 +136,7 @@ def build(vehicle_name="calibrated"):
                                  has_aux=True)(p, theta)
         return r, Jp, Jt
 
-    return model, V, theta0, jax.jit(F), with_theta
+    return model, V, theta0, jax.jit(F), with_theta, k_ei
 
 
 def trim_newton(F, theta, p0, tol=1e-11, max_iter=30):
@@ -138,7 +170,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     t0 = time.time()
-    model, V, theta0, F, _ = build()
+    model, V, theta0, F, _, k_ei = build()
     lo = np.array([b for _, b, _ in PARAMS])
     hi = np.array([b for _, _, b in PARAMS])
     theta0 = np.clip(theta0, lo + 1e-6 * (hi - lo), hi - 1e-6 * (hi - lo))
@@ -203,8 +235,10 @@ def main(argv=None):
     met = bool(np.all(np.abs(rel) <= TOL))
     print(f"targets met (1 % rigid, 5 % eta): {met}; elapsed {time.time() - t0:.0f} s")
 
+    params = {n: float(t) for (n, _, _), t in zip(PARAMS, theta)}
+    params["beam.ei"] = k_ei * params["m"]
     out = {
-        "parameters": {n: float(t) for (n, _, _), t in zip(PARAMS, theta)},
+        "parameters": params,
         "provenance": {
             "script": "scripts/calibrate_trim.py",
             "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
@@ -219,7 +253,10 @@ def main(argv=None):
             "eta_weight": args.eta_weight,
             "cost_history": history,
             "note": "calibration is not validation (docs/contract.md §11); the beam is the eq. 27 "
-                    "calibrated beam and is not changed here",
+                    "calibrated beam (its shapes unchanged); its stiffness level beam.ei is "
+                    "scaled with m (EI/m fixed) so that the structure, whose total mass is m, "
+                    "keeps the eq. 27 frequencies",
+            "ei_per_mass": k_ei,
         },
     }
     if args.write or args.out:

@@ -49,7 +49,10 @@ from jaxhsv.analysis import classify_modes, linearize, trim  # noqa: E402
 from jaxhsv.analysis._trim import _residual_scale, _unknown_maps  # noqa: E402
 from jaxhsv.dynamics._eom import eom_jacobian  # noqa: E402
 from jaxhsv.models.fpm import PhysicsModel  # noqa: E402
-from jaxhsv.vehicle import calibrated_vehicle  # noqa: E402
+from jaxhsv.vehicle import (
+    DERIVED,  # noqa: E402
+    calibrated_vehicle,  # noqa: E402
+)
 
 
 def _leaf_names(params):
@@ -104,6 +107,8 @@ def main(argv=None):
     rows = []
     t1 = time.perf_counter()
     for k, (leaf, name) in enumerate(zip(leaves, names)):
+        if name.lstrip(".") in DERIVED:
+            continue  # stored, but derived from other parameters (the model does not read it)
         flat = np.asarray(leaf).reshape(-1)
         for j in range(flat.size):
             if flat[j] == 0.0:

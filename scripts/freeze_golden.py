@@ -7,6 +7,8 @@ trim, A and B there, and a small database. Run with the code whose results are t
 
     JAX_ENABLE_X64=1 python scripts/freeze_golden.py [--out tests/data/golden_fpm.npz]
 
+``--trim-only`` writes only the trim and A, B (``tests/data/golden_fpm_trim.npz``).
+
 The shipped files were written from a checkout of commit 9070b43 (the model before the restructuring
 for compile time): ``golden_fpm.npz`` as it was, ``golden_fpm_cheb96.npz`` with that checkout's
 ``N_CHEB`` mode-table size raised from 48 to 96 (tests/models/test_fpm_golden.py says why).
@@ -94,10 +96,20 @@ def golden_points(model, seed=20261215):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="tests/data/golden_fpm.npz")
+    ap.add_argument("--out", default=None,
+                    help="default tests/data/golden_fpm.npz (tests/data/golden_fpm_trim.npz "
+                         "with --trim-only)")
+    ap.add_argument("--trim-only", action="store_true",
+                    help="only the Table 7 trim and A, B there")
     args = ap.parse_args()
+    if args.out is None:
+        args.out = f"tests/data/golden_fpm{'_trim' if args.trim_only else ''}.npz"
     t0 = time.perf_counter()
     model = PhysicsModel(calibrated_vehicle())
+    if args.trim_only:
+        out = _trim_golden(model, t0)
+        _save(out, args.out, t0)
+        return
     pts = golden_points(model)
     fn = jax.jit(jax.vmap(lambda V, h, a, Q, e, ed, d, p: model.forces(V, h, a, Q, e, ed, d, p)))
     f = fn(*(jnp.asarray(pts[k]) for k in ("V", "h", "alpha", "Q", "eta", "eta_dot",
@@ -110,6 +122,17 @@ def main():
     print(f"forces at {len(pts['V'])} points; regimes {sorted(set(out['f_regime'].tolist()))} "
           f"({time.perf_counter() - t0:.1f} s)", flush=True)
 
+    out.update(_trim_golden(model, t0))
+    design = dsg.table1(method="halton", seed=7, eta="paper")  # as the golden was frozen
+    db = generate(model, design, 64, chunk_size=64)
+    for k, v in db.arrays.items():
+        out[f"db_{k}"] = np.asarray(v)
+    print(f"database: {sorted(db.arrays)} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    _save(out, args.out, t0)
+
+
+def _trim_golden(model, t0):
+    out = {}
     tr = trim(model, mach=8.0, altitude=85000.0, throw=True)
     out["trim_unknowns"] = np.asarray(tr.unknowns)
     out["trim_x"] = np.asarray(tr.x)
@@ -121,15 +144,14 @@ def main():
     out["B"] = np.asarray(ss.B)
     print(f"linearize: fd rel {float(ss.fd_max_rel_diff):.2e} ({time.perf_counter() - t0:.1f} s)",
           flush=True)
-    design = dsg.table1(method="halton", seed=7, eta="paper")  # as the golden was frozen
-    db = generate(model, design, 64, chunk_size=64)
-    for k, v in db.arrays.items():
-        out[f"db_{k}"] = np.asarray(v)
-    print(f"database: {sorted(db.arrays)} ({time.perf_counter() - t0:.1f} s)", flush=True)
-    tmp = args.out + ".tmp.npz"
+    return out
+
+
+def _save(out, path, t0):
+    tmp = path + ".tmp.npz"
     np.savez_compressed(tmp, **out)
-    os.replace(tmp, args.out)
-    print(f"wrote {args.out} ({time.perf_counter() - t0:.1f} s)")
+    os.replace(tmp, path)
+    print(f"wrote {path} ({time.perf_counter() - t0:.1f} s)")
 
 
 if __name__ == "__main__":

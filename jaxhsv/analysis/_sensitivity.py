@@ -77,9 +77,11 @@ def _parameter_names(vehicle) -> list[str]:
     """Dotted paths of the vehicle's differentiable (inexact array) leaves."""
     params = eqx.filter(vehicle, eqx.is_inexact_array)
     out = []
+    from ..vehicle import DERIVED
+
     for path, _ in jax.tree_util.tree_flatten_with_path(params)[0]:
         out.append(".".join(str(getattr(k, "name", k)) for k in path))
-    return out
+    return [n for n in out if n not in DERIVED]
 
 
 def _resolve(vehicle, name: str):
@@ -91,10 +93,12 @@ def _resolve(vehicle, name: str):
     if m is None:
         raise ValueError(f"wrt={name!r} is not a parameter name (expected e.g. 'x_cg' or "
                          "'beam.ei[3]')")
-    from ..vehicle import ALIASES
+    from ..vehicle import ALIASES, DERIVED
 
     path, idx = m.group(1), m.group(2)
     path = ALIASES.get(path, path)
+    if path in DERIVED:
+        raise ValueError(f"wrt={name!r} is derived, not a parameter: {DERIVED[path]}")
     valid = _parameter_names(vehicle)
     if path not in valid:
         close = difflib.get_close_matches(path, valid, n=4, cutoff=0.5)

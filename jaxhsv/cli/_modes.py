@@ -25,11 +25,11 @@ def add_parser(subparsers):
 
 
 def _beam(which, sets=None):
-    """The beam of the vehicle ``which`` (calibrated | literature | a vehicle file) with
-    ``sets`` (``["NAME=VALUE", ...]``) applied."""
+    """The structure of the vehicle ``which`` (calibrated | literature | a vehicle file) with
+    ``sets`` (``["NAME=VALUE", ...]``) applied: its beam at the vehicle's mass m."""
     from ..vehicle import load_vehicle
 
-    return load_vehicle(which, sets=sets).beam
+    return load_vehicle(which, sets=sets).structure
 
 
 def compute(which, sets=None):
@@ -61,7 +61,7 @@ def run(args):
         if os.path.exists(args.out_dir) and not os.path.isdir(args.out_dir):
             raise ValueError(f"--out-dir {args.out_dir}: is a file; give a folder")
         _check_out("--out-dir", os.path.join(args.out_dir, "modes.png"))
-    beam = vehicle_from_args(args).beam
+    beam = vehicle_from_args(args).structure
     md, out = compute(args.vehicle, args.set)
     label = vehicle_label(args)
     # Figure names: the built-in vehicle's name, else the file's stem (and "_set" with --set).

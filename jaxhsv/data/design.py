@@ -61,17 +61,17 @@ PAPER_TABLE1 = {
 # (reading B: eta = s sqrt(mu) eta_p, mu = PAPER_GENERALIZED_MASS = 18.62, s = -1) Table 1
 # becomes eta1 -1.726...1.295, eta2 -0.1726...0.1295, eta3 -0.01726...0.01295, which misses
 # every physics-model trim's eta3 over the fit envelope (Mach 7.7-9, 80,000-90,000 ft,
-# scripts/fit_com.py; calibrated vehicle: eta3 = 0.0152...0.0213). So each box keeps the
+# scripts/fit_com.py; calibrated vehicle: eta3 = 0.0146...0.0205). So each box keeps the
 # converted Table 1 *width* (sqrt(mu) times the printed width; the sign s does not change a
 # width) and is centred on the middle of those trims: eta ``TRIM_ETA_CENTRE``, eta_dot 0 (a trim
-# has no rates). The margin beyond the envelope's trims is then at least 1.43, 0.130, 0.0120 in
-# eta1..3 (95 %, 86 %, 79 % of the box's half-width). Tested: tests/database/test_data_design.py
+# has no rates). The margin beyond the envelope's trims is then at least 1.44, 0.130, 0.0121 in
+# eta1..3 (95 %, 86 %, 80 % of the box's half-width). Tested: tests/database/test_data_design.py
 # (the widths are eta_from_paper's), tests/models/test_fpm_trim.py (the trims lie inside).
 _PAPER_TO_MODEL = math.sqrt(PAPER_GENERALIZED_MASS)  # |d eta / d eta_p| of eta_from_paper
 #: Middle of the physics model's trim eta over Mach 7.7-9, 80,000-90,000 ft (calibrated vehicle,
-#: a 14 x 11 trim_envelope: eta1 0.3273...0.4770, eta2 -0.1279...-0.0858, eta3 0.0152...0.0213;
+#: a 14 x 11 trim_envelope: eta1 0.3168...0.4612, eta2 -0.1235...-0.0828, eta3 0.0146...0.0205;
 #: the extremes are at the corners (7.7, 90,000 ft) and (9, 80,000 ft)) [ours, rounded].
-TRIM_ETA_CENTRE = (0.402, -0.107, 0.0183)
+TRIM_ETA_CENTRE = (0.389, -0.103, 0.0176)
 
 
 def _model_box(name, centre):
@@ -364,17 +364,17 @@ def table1(
     ============ ===================== ==========================
     variable     ``eta="model"``       ``eta="paper"`` (printed)
     ============ ===================== ==========================
-    eta1         -1.1083 ... 1.9123    -0.3 ... 0.4
-    eta2         -0.2580 ... 0.04403   -0.03 ... 0.04
-    eta3         0.003197 ... 0.03340  -0.003 ... 0.004
+    eta1         -1.1213 ... 1.8993    -0.3 ... 0.4
+    eta2         -0.2540 ... 0.04803   -0.03 ... 0.04
+    eta3         0.002497 ... 0.03270  -0.003 ... 0.004
     eta_dot1     -15.103 ... 15.103    -3 ... 4
     eta_dot2     -1.5103 ... 1.5103    -0.3 ... 0.4
     eta_dot3     -0.15103 ... 0.15103  -0.03 ... 0.04
     ============ ===================== ==========================
 
     (The converted box alone, -1.726...1.295, -0.1726...0.1295, -0.01726...0.01295, misses the
-    trims' eta3 = 0.0152...0.0213; centred, every trim of that envelope is inside with a margin
-    of at least 79 % of the half-width. docs/data.md section 1.)
+    trims' eta3 = 0.0146...0.0205; centred, every trim of that envelope is inside with a margin
+    of at least 80 % of the half-width. docs/data.md section 1.)
 
     Args:
         speed: ``"V"`` (Table 1: 7500-11000 ft/s) or ``"Ma"`` (range ``mach``).

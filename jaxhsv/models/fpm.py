@@ -329,7 +329,7 @@ def _build_impl(vehicle):
     """Modes and precomputed surfaces of a vehicle (one compiled program per vehicle options)."""
     from ..structure import modes
 
-    md = modes(vehicle.beam, 3)
+    md = modes(vehicle.structure, 3)
     return md, build_surfaces(vehicle, md)
 
 

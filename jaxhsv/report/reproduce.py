@@ -157,7 +157,7 @@ def eta_consistency(vehicle_modes=None) -> EtaConsistency:
 def step_structure(ctx) -> StructureResult:
     from ..structure import modes
 
-    md = modes(ctx.cache["vehicle"].beam)
+    md = modes(ctx.cache["vehicle"].structure)
     dt1, dt2 = (float(v) for v in md.delta_tau(np.asarray(TABLE7["eta"])))
     return StructureResult(
         modes=md,
@@ -179,7 +179,7 @@ def _trim_point_on_figure6(ctx):
     from ..structure import modes
 
     eta = np.asarray(tr.eta)
-    dt1 = float(modes(ctx.cache["vehicle"].beam).delta_tau(eta)[0])
+    dt1 = float(modes(ctx.cache["vehicle"].structure).delta_tau(eta)[0])
     V = TABLE7["mach"] * float(us76(TABLE7["h"]).a)
     from ..plotting.aero import forces_at  # the Figure 6 sweep's compiled program
 
@@ -276,7 +276,7 @@ def _com_from(cs, veh):
     from ..models.com import CurveFitModel
     from ..structure import modes
 
-    md = modes(veh.beam)
+    md = modes(veh.structure)
     return CurveFitModel(
         cs,
         S=veh.S_ref,

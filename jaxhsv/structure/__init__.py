@@ -20,6 +20,7 @@ from ._beam import (
     mass_distribution as mass_distribution,
     stiffness_distribution as stiffness_distribution,
     total_mass as total_mass,
+    with_total_mass as with_total_mass,
 )
 from ._modes import (
     Modes as Modes,
@@ -51,6 +52,7 @@ __all__ = [
     "mass_distribution",
     "stiffness_distribution",
     "total_mass",
+    "with_total_mass",
     "Modes",
     "beam_matrices",
     "modes",

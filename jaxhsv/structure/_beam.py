@@ -15,7 +15,8 @@ from ._basis import free_free_roots, gauss_legendre_01, legendre_jax
 
 
 #: Total vehicle mass per unit span [slug/ft] [parker] (Parker et al. 2007, m = 300 slug/ft).
-#: The literature beam carries all of it; the Vehicle uses the same number for the rigid body.
+#: The literature beam carries all of it. Inside a `jaxhsv.vehicle.Vehicle` the beam's total is
+#: always the vehicle's m (`with_total_mass`, docs/vehicle.md "Mass").
 M_TOTAL_PARKER = 300.0
 #: Body length [ft] [lit] (docs/contract.md §4).
 L_LIT = 100.0
@@ -174,6 +175,29 @@ def total_mass(beam: Beam):
     return beam.length * jnp.sum(jnp.asarray(w, dt) * m) + jnp.sum(beam.point_masses)
 
 
+def with_total_mass(beam: Beam, total):
+    """``beam`` with its distributed mass level m0 set so that its total mass is ``total``.
+
+    The shape of m(xi) (``mass_shape``) and the point masses are kept; the distributed part
+    carries ``total - sum(point_masses)``. This is how a `jaxhsv.vehicle.Vehicle` ties its
+    structure to its one mass ``m`` (docs/vehicle.md, "Mass"). Differentiable in ``total`` and
+    the beam (usable under jit with traced values).
+
+    Args:
+        beam: the beam (its own ``mass_per_length`` is not used).
+        total: total mass per unit span [slug/ft], > sum of the point masses.
+
+    Returns:
+        A new `Beam` (``eqx.tree_at``; static fields unchanged).
+    """
+    u, w = gauss_legendre_01(beam.n_quad)
+    dt = beam.length.dtype
+    shape = _shape_factor(beam, beam.mass_shape, jnp.asarray(u, dt) * beam.length)
+    distributed_per_m0 = beam.length * jnp.sum(jnp.asarray(w, dt) * shape)
+    m0 = (jnp.asarray(total, dt) - jnp.sum(beam.point_masses)) / distributed_per_m0
+    return eqx.tree_at(lambda b: b.mass_per_length, beam, m0.astype(beam.mass_per_length.dtype))
+
+
 def literature_beam(n_basis: int = 12) -> Beam:
     """The uncalibrated literature beam: uniform, L = 100 ft, m = 300 slug/ft in total.
 
@@ -218,8 +242,9 @@ def calibrated_beam() -> Beam:
 
     Loaded from ``jaxhsv/structure/calibrated_beam.json`` (written by
     ``scripts/calibrate_beam.py``, which records the achieved errors and provenance there).
-    Total mass 300 slug/ft [parker]. This is a calibration, not a validation: the paper does not
-    describe its beam.
+    Total mass 300 slug/ft [parker]; the calibrated vehicle scales its mass to the vehicle's m
+    and its stiffness by the same factor, which keeps the frequencies (docs/vehicle.md "Mass").
+    This is a calibration, not a validation: the paper does not describe its beam.
     """
     return load_beam(CALIBRATION_FILE)
 
@@ -229,6 +254,7 @@ __all__ = [
     "mass_distribution",
     "stiffness_distribution",
     "total_mass",
+    "with_total_mass",
     "literature_beam",
     "calibrated_beam",
     "load_beam",

@@ -271,10 +271,14 @@ def describe_vehicle(vehicle, base: str | None = "calibrated") -> dict:
     try:
         from ..structure import total_mass
 
-        derived["beam.total_mass"] = {"value": float(total_mass(vehicle.beam)),
-                                      "unit": "slug/ft",
+        beam = vehicle.structure
+        derived["beam.mass_per_length"] = {
+            "value": float(beam.mass_per_length), "unit": "slug/ft^2",
+            "description": "level m0 of the beam's distributed mass, derived from m and the "
+                           "mass shape (not settable)"}
+        derived["beam.total_mass"] = {"value": float(total_mass(beam)), "unit": "slug/ft",
                                       "description": "the beam's total mass (int m dxi + "
-                                                     "point masses)"}
+                                                     "point masses), equal to m"}
     except (AttributeError, TypeError):  # a beam type without a mass distribution
         pass
     return {"parameters": params, "derived": derived, "aliases": dict(ALIASES)}

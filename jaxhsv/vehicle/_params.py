@@ -81,8 +81,9 @@ PARAMETERS: tuple[Parameter, ...] = (
     _P("tau_1L", "rad", "[lit]", "lower forebody angle to the body reference line, "
        "paper's tau_2", 0.0, _DEG30, lo_open=True, hi_open=True),
     _P("h_i", "ft", "[lit]", "inlet height, body to cowl lip", 0.0, 50.0, lo_open=True),
-    _P("m", "slug/ft", "[parker]", "rigid-body mass per unit span, equations of motion only, "
-       "not tied to the beam's mass", 0.0, 5000.0, lo_open=True),
+    _P("m", "slug/ft", "[parker]", "the vehicle's mass per unit span: the rigid body's and "
+       "the structure's total (beam distribution plus point masses), one number",
+       0.0, 5000.0, lo_open=True),
     _P("Iyy", "slug ft^2/ft", "[parker]", "pitch inertia per unit span about the CG",
        0.0, 1.0e8, lo_open=True),
     _P("x_cg", "ft", "[ours]", "CG position aft of the nose, inside the outline",
@@ -110,9 +111,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     _P("T_wall", "degR", "[ours]", "wall temperature for Eckert's reference-temperature method",
        0.0, 6000.0, lo_open=True),
     _P("beam.length", "ft", "[lit]", "beam length, = L", 0.0, 500.0, lo_open=True),
-    _P("beam.mass_per_length", "slug/ft^2", "[parker]", "level m0 of the beam's distributed "
-       "mass m(xi) = m0 exp(sum mass_shape_j P_j+1(s))", 0.0, 100.0, lo_open=True),
-    _P("beam.mass_shape", "-", "[ours]", "log-Legendre coefficients of the beam's m(xi)",
+    _P("beam.mass_shape", "-", "[ours]", "log-Legendre coefficients of the beam's mass "
+       "distribution m(xi) = m0 exp(sum mass_shape_j P_j+1(s)); m0 follows from m",
        -10.0, 10.0, kind="vector"),
     _P("beam.ei", "lbf ft^2/ft", "[ours]", "level EI0 of the beam's bending stiffness EI(xi)",
        0.0, 1.0e13, lo_open=True),
@@ -146,22 +146,24 @@ DERIVED: dict[str, str] = {
     "tau_3": "aftbody angle to the upper surface (paper's tau_3; geometry(vehicle).tau_2 in "
              "code), derived from the outline closure: change L_a, L, tau_1U, tau_1L, h_i, A_d "
              "or A_n instead",
-    "beam.total_mass": "the beam's total mass (int m dxi + point masses), derived: change "
-                       "beam.mass_per_length, beam.mass_shape or beam.point_masses instead",
+    "beam.mass_per_length": "the level m0 of the beam's distributed mass, derived from the "
+                            "vehicle's one mass: m0 = (m - sum of beam.point_masses) / "
+                            "int exp(sum mass_shape_j P_j+1) dxi; set m (and beam.mass_shape, "
+                            "beam.point_masses for the distribution) instead",
+    "beam.total_mass": "the beam's total mass (int m dxi + point masses), always equal to m: "
+                       "set m instead",
 }
 
 #: Parameters whose calibrated-vehicle value comes from the calibration (besides those of
 #: jaxhsv/vehicle/calibrated_vehicle.json, which are added at run time).
-CALIBRATED_BEAM = ("beam.mass_per_length", "beam.mass_shape", "beam.ei", "beam.ei_shape",
-                   "beam.n_basis", "beam.n_quad")
+CALIBRATED_BEAM = ("beam.mass_shape", "beam.ei", "beam.ei_shape", "beam.n_basis", "beam.n_quad")
 
 MASSES_STATEMENT = (
-    "The vehicle has two masses that are NOT tied: the rigid-body mass m (slug/ft; 300 "
-    "[parker] in the literature vehicle, 319.59 [calibrated]) enters only the rigid-body "
-    "equations of motion (weight, inertia); the beam's own mass (beam.mass_per_length, "
-    "beam.mass_shape, beam.point_masses; 300 slug/ft in total in both shipped beams, "
-    "m0 L = 292.27 slug/ft for the calibrated shape) sets the flexible modes. Varying m leaves "
-    "the modes unchanged; vary beam.* to change the structure."
+    "The vehicle has one mass, m (slug/ft; 300 [parker] in the literature vehicle, the trim "
+    "calibration's value in the calibrated one): the rigid body's mass in the equations of "
+    "motion and the total mass of the structure. The beam gives the distribution (beam."
+    "mass_shape, beam.point_masses); its level beam.mass_per_length follows from m. Changing m "
+    "changes the flexible modes too (same stiffness, frequencies ~ 1/sqrt(m))."
 )
 
 
@@ -172,8 +174,11 @@ def resolve_name(name) -> str:
         raise ValueError(f"vehicle parameter name {name!r} must be a string")
     if name in TABLE:
         return name
-    if name in ALIASES:
+    if name in ALIASES and ALIASES[name] in TABLE:
         return ALIASES[name]
+    if name in ALIASES:  # an alias of a derived quantity
+        raise ValueError(f"vehicle parameter {name!r} ({ALIASES[name]}) cannot be set: "
+                         f"{DERIVED[ALIASES[name]]}")
     if name in DERIVED:
         raise ValueError(f"vehicle parameter {name!r} cannot be set: {DERIVED[name]}")
     close = difflib.get_close_matches(name, list(TABLE) + list(ALIASES), n=4, cutoff=0.6)

@@ -88,9 +88,10 @@ class Vehicle(eqx.Module):
             tau_2 (paper's tau_3) is *derived* from outline closure (14.41 deg at the defaults;
             the quoted 14.342 deg is `TAU_2_QUOTED_DEG`), see `geometry`.
         h_i: inlet height, body to cowl lip [ft] [lit 3.5].
-        m: rigid-body mass per unit span [slug/ft] [parker 300; calibrated 319.59], used by
-            the rigid-body equations of motion only: it is not tied to the beam's own mass,
-            which alone sets the flexible modes (docs/vehicle.md, "Masses").
+        m: the vehicle's mass per unit span [slug/ft] [parker 300; calibrated]: the mass of
+            the rigid-body equations of motion and the total mass of the structure, one number
+            (docs/vehicle.md, "Mass"). The beam's distributed level ``beam.mass_per_length``
+            follows from it (`structure`).
         Iyy: pitch inertia per unit span about the CG [slug ft^2/ft] [parker 5.0e5].
         x_cg: CG position, distance aft of the nose [ft] [ours].
         z_cg: CG position below the reference line (zeta) [ft] [ours].
@@ -106,7 +107,8 @@ class Vehicle(eqx.Module):
             underside slope.
         h_thrust: depth of the thrust line below the body surface at the engine (zeta of the
             inlet top plus this) [ft] [ours: mid-duct, h_i/2].
-        beam: the structure (`jaxhsv.structure.Beam`).
+        beam: the structure (`jaxhsv.structure.Beam`): its stiffness, its mass *shape* and
+            point masses; its distributed mass level is derived from ``m`` (`structure`).
         zeta: structural damping ratios of the three elastic modes [-] [lit 0.02].
         S_ref: reference area per unit span for coefficients [ft^2/ft] [parker 17].
         c_ref: reference chord [ft] [parker 17].
@@ -148,6 +150,35 @@ class Vehicle(eqx.Module):
         # unflatten never call this anyway).
         if is_concrete(self):
             validate(self)
+
+    @property
+    def structure(self):
+        """The beam the flexible modes are computed from: ``beam`` with its distributed mass
+        level set so that its total mass (distribution plus point masses) equals ``m``.
+
+        The model always uses this, never ``beam`` directly, so a vehicle changed with
+        ``eqx.tree_at(lambda v: v.m, ...)`` (or differentiated with respect to ``m``) has a
+        structure of that mass, with the same stiffness: heavier means lower frequencies.
+        """
+        return _tie_mass(self.beam, self.m)
+
+
+def _tie_mass(beam, m):
+    # A beam type without a mass distribution (duck-typed structures) is used as it is.
+    if not all(hasattr(beam, a) for a in ("mass_per_length", "mass_shape", "point_masses")):
+        return beam
+    from ..structure import with_total_mass
+
+    return with_total_mass(beam, m)
+
+
+def tie_structure(vehicle: Vehicle) -> Vehicle:
+    """``vehicle`` with ``beam.mass_per_length`` stored as `Vehicle.structure` derives it from
+    ``m`` (what the model uses either way; this makes the stored field say the same)."""
+    beam = vehicle.structure
+    if beam is vehicle.beam:
+        return vehicle
+    return eqx.tree_at(lambda v: v.beam, vehicle, beam)
 
 
 def _scalar(v, name):
@@ -242,7 +273,7 @@ def validate(vehicle: Vehicle) -> Vehicle:
     1e-9 relative); the aftbody rises aft (closure angle in (0, 60) deg); the CG lies inside the
     outline; the elevator hinge lies aft of the inlet; the beam length (if it has one) equals L,
     its mass/stiffness leaves are positive and its point masses lie on it (as many positions as
-    masses, each in [0, L]). Tracer-valued vehicles are returned unchecked.
+    masses, each in [0, L]) and sum to less than m. Tracer-valued vehicles are returned unchecked.
 
     Args:
         vehicle: the `Vehicle`.
@@ -256,7 +287,7 @@ def validate(vehicle: Vehicle) -> Vehicle:
     if not is_concrete(vehicle):
         return vehicle
     _check_table(vehicle)
-    v = {name: _scalar(getattr(vehicle, name), name) for name in ("L", "L_f", "L_n", "L_a")}
+    v = {name: _scalar(getattr(vehicle, name), name) for name in ("L", "L_f", "L_n", "L_a", "m")}
     tot = v["L_f"] + v["L_n"] + v["L_a"]
     if abs(tot - v["L"]) > 1e-9 * v["L"]:
         raise ValueError(
@@ -303,6 +334,14 @@ def validate(vehicle: Vehicle) -> Vehicle:
             raise ValueError(
                 f"vehicle.beam.point_positions={_fmt(a)} ft must each lie in [0, L] = "
                 f"[0, {float(bl):.6g}] ft"
+            )
+    if pm is not None and np.size(pm) and is_concrete(pm):
+        carried = float(np.sum(np.asarray(pm, dtype=float)))
+        if not carried < v["m"]:
+            raise ValueError(
+                f"vehicle.beam.point_masses sum to {carried:.6g} slug/ft, which must be less "
+                f"than the vehicle's mass m = {v['m']:.6g} slug/ft (the beam's distributed mass "
+                "is m minus the point masses, docs/vehicle.md \"Mass\")"
             )
     for name, strict in (("mass_per_length", True), ("ei", True), ("point_masses", False)):
         leaf = getattr(beam, name, None)
@@ -441,7 +480,9 @@ def make_vehicle(beam, options: Options | None = None, **overrides) -> Vehicle:
     """Build a `Vehicle` from the defaults of `literature_vehicle` with keyword overrides.
 
     Args:
-        beam: a `jaxhsv.structure.Beam`.
+        beam: a `jaxhsv.structure.Beam`: its stiffness, mass shape and point masses are used;
+            its distributed mass level is replaced by the one that makes its total mass equal
+            the vehicle's ``m`` (docs/vehicle.md, "Mass").
         options: static `Options` (default `Options()`).
         **overrides: any scalar field of `Vehicle` (units as in its docstring).
 
@@ -454,6 +495,7 @@ def make_vehicle(beam, options: Options | None = None, **overrides) -> Vehicle:
         raise ValueError(f"unknown vehicle parameter(s): {sorted(unknown)}")
     kw.update(overrides)
     kw = {k: _f(val) for k, val in kw.items()}
+    beam = _tie_mass(beam, kw["m"]) if is_concrete(kw["m"]) else beam
     return Vehicle(beam=beam, options=options or Options(), **kw)
 
 
@@ -529,7 +571,7 @@ def apply_overrides(vehicle: Vehicle, params: dict) -> Vehicle:
         vehicle = eqx.tree_at(lambda v, p=name: _get_path(v, p), vehicle, new)
     if static:
         vehicle = _rebuild_beam(vehicle, static)
-    return validate(vehicle)
+    return validate(tie_structure(vehicle))
 
 
 def _rebuild_beam(vehicle, static):
@@ -581,15 +623,17 @@ def calibrated_vehicle(options: Options | None = None, path: str | None = None) 
 
     Achieved (shipped files; scripts/calibrate_beam.py and scripts/calibrate_trim.py):
         - beam: omega = 19.743700, 47.785100, 94.820300 rad/s against eq. 27, relative errors
-          -3.6e-11, +1.5e-11, +3.0e-11 (log-Legendre P2/P4 mass and EI shapes, n_basis 24);
-        - trim at Mach 8, 85,000 ft: alpha 0.57582 deg, delta_e 7.99707 deg, phi 0.519139
+          -3.6e-11, +1.5e-11, +3.0e-11 (log-Legendre P2/P4 mass and EI shapes, n_basis 24;
+          calibrated at 300 slug/ft, its stiffness scaled with the calibrated m, so the
+          structure of total mass m keeps these frequencies);
+        - trim at Mach 8, 85,000 ft: alpha 0.57582 deg, delta_e 7.99705 deg, phi 0.519139
           against Table 7's 0.5758, 7.9968, 0.51914 (errors +0.003 %, +0.003 %, -0.0001 %),
-          with m 319.59 slug/ft, x_cg 59.200 ft, z_cg 1.0005 ft, c_e 16.241 ft, x_hinge
-          84.368 ft, eta_c 0.6593, T_wall 1743.0 degR;
-        - NOT reached: eta = (0.3765, -0.0999, 0.0174), i.e. (-0.0873, +0.0232, -0.0040) in the
+          with m 319.82 slug/ft, x_cg 59.164 ft, z_cg 1.0002 ft, c_e 16.245 ft, x_hinge
+          84.393 ft, eta_c 0.6586, T_wall 1742.2 degR (beam.ei 2.0954e8 lbf ft^2/ft);
+        - NOT reached: eta = (0.3643, -0.0965, 0.0168), i.e. (-0.0844, +0.0224, -0.0039) in the
           paper's normalisation (hypothesis B, `jaxhsv.structure.eta_to_paper`), against Table
           7's (-0.15266, -0.013716, -0.0019934); the physical deflections at this trim are
-          Delta tau_1 = -0.086, Delta tau_2 = +0.199 deg against the paper's -2.3835, +0.7047 deg.
+          Delta tau_1 = -0.081, Delta tau_2 = +0.186 deg against the paper's -2.3835, +0.7047 deg.
           No plausible beam with eq. 27 held reaches them (best |Delta tau_1| 0.46 deg, with the
           trim moved): scripts/calibrate_deflections.py, docs/structure.md "reachable set".
     """

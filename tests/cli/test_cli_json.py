@@ -130,4 +130,4 @@ def test_fpm_trim_text_names_the_cause(capsys):
     assert "--mach/--altitude-ft" in out and "`guess`" not in out
     assert main(["trim", "--mach", "8", "--altitude-ft", "26000"]) == 0
     warn = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("warning:")]
-    assert len(warn) == 1 and "eta1 = 4.19" in warn[0] and "[-0.3, 0.4]" in warn[0]
+    assert len(warn) == 1 and "eta1 = 3.98" in warn[0] and "[-0.3, 0.4]" in warn[0]

@@ -7,6 +7,7 @@ import pytest
 
 from jaxhsv.cli import main
 from jaxhsv.structure import OMEGA_PAPER, calibrated_beam, literature_beam, modes
+from jaxhsv.vehicle import calibrated_vehicle
 
 
 def test_modes_json_calibrated(tmp_path, capsys):
@@ -24,8 +25,13 @@ def test_modes_json_calibrated(tmp_path, capsys):
         assert key in out
     np.testing.assert_allclose(out["omega"], OMEGA_PAPER, rtol=1e-8)
     assert len(out["phi_prime_nose"]) == 3 and len(out["phi_prime_tail"]) == 3
-    md = modes(calibrated_beam())
+    md = modes(calibrated_vehicle().structure)
     np.testing.assert_allclose(out["phi_prime_nose"], np.asarray(md.Phi1), rtol=1e-12)
+    # the structure carries the vehicle's mass m, not the 300 slug/ft the beam was calibrated
+    # with: same shapes and frequencies (stiffness scaled with it), slopes 1/sqrt(m/300)
+    k = float(calibrated_vehicle().m) / 300.0
+    np.testing.assert_allclose(np.asarray(md.Phi1) * np.sqrt(k),
+                               np.asarray(modes(calibrated_beam()).Phi1), rtol=1e-10)
     # dtau1 = Phi1 . eta at Table 7 eta, in degrees
     eta = np.array([-0.15266, -0.013716, -0.0019934])
     assert out["delta_tau1_deg"] == pytest.approx(

@@ -177,7 +177,7 @@ def test_aftbody_mode_table_equals_the_beams_modes(veh, beam):
                                       cal.beam.ei_shape * 1.5)}[beam]
     m = PhysicsModel(v)
     tab = m.surfaces.aft.table
-    md = beam_modes(v.beam, 3)
+    md = beam_modes(v.structure, 3)
     xi = jnp.linspace(float(tab.a), float(tab.b), 501)
     phi, dphi = tab(xi)
     for got, ref in ((phi, md.phi(xi)), (dphi, md.dphi(xi))):

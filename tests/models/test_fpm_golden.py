@@ -17,6 +17,27 @@ table's own truncation error, not a change of the model.
 
 These are regression goldens (labelled as such); the physics is checked independently in
 test_fpm.py, test_propulsion.py and the gas tests.
+
+**The vehicle they describe.** They were frozen with the calibration of that time (``FROZEN``
+below), whose structure carried 300 slug/ft while the rigid body carried m = 319.59 slug/ft.
+The structure's total mass is now the vehicle's m (docs/vehicle.md, "Mass"), so that vehicle
+cannot be built any more; an exactly equivalent one can. Its beam has the same shapes with
+mass *and* stiffness both scaled by K = m / 300 (the mass by the tie, the stiffness here), which
+leaves every frequency and mode shape as it was and scales the mass-normalised modes by
+1/sqrt(K). The same physical state then has eta and eta_dot times sqrt(K), and the generalised
+forces N are 1/sqrt(K) times the frozen ones; every other number (forces, moments, deflection
+angles, surface and engine states) is the frozen one. The tests below compare through exactly
+that change of coordinates (``S = sqrt(K)``), so they still check the model to rounding, and
+they check that tying the masses changed nothing in the forces but the modal normalisation.
+
+The change of coordinates holds for every point evaluation, not for a trim: the equivalent
+structure is K times stiffer, so under the same loads it deflects 1/K as much (eta = N /
+omega^2), and the frozen trim (a 300 slug/ft structure under a 319.59 slug/ft rigid body)
+belongs to a vehicle that no longer exists. The Table 7 trim and A, B there are therefore
+frozen again, from the tied code at the current calibration, in
+``tests/data/golden_fpm_trim.npz`` (``scripts/freeze_golden.py --trim-only``): a regression
+golden of today's numbers, whose physics is checked in tests/models/test_fpm_trim.py and
+tests/analysis.
 """
 
 import json
@@ -34,6 +55,7 @@ from jaxhsv.analysis import linearize
 
 
 OLD = np.load(DATA / "golden_fpm.npz")
+TRIM = np.load(DATA / "golden_fpm_trim.npz")
 REFINED = np.load(DATA / "golden_fpm_cheb96.npz")
 INPUTS = ("V", "h", "alpha", "Q", "eta", "eta_dot", "delta_e", "phi")
 RTOL = 1e-10  # restructuring and kernel changes may move results by rounding only
@@ -58,18 +80,73 @@ def rel_err(new, old):
 
 pytestmark = pytest.mark.xdist_group("fpm_golden")  # module fixtures built once (--dist loadgroup)
 
+#: The trim calibration the goldens were frozen with: jaxhsv/vehicle/calibrated_vehicle.json at
+#: commit 9070b43 (the beam: calibrated_beam(), unchanged since), whose structure carried
+#: ``FROZEN_BEAM_MASS`` slug/ft.
+FROZEN = {
+    "m": 319.5916865201444,
+    "x_cg": 59.199855511274656,
+    "z_cg": 1.0004563327900375,
+    "c_e": 16.24122648334213,
+    "x_hinge": 84.36779190122598,
+    "eta_c": 0.6593302572202786,
+    "T_wall": 1743.0200451719854,
+}
+FROZEN_BEAM_MASS = 300.0
+K = FROZEN["m"] / FROZEN_BEAM_MASS
+S = float(np.sqrt(K))  # our eta per frozen eta (module docstring)
+
+
+def golden_vehicle():
+    """The vehicle equivalent to the frozen one (module docstring): FROZEN, with the beam's
+    stiffness scaled by K as the tie scales its mass."""
+    from jaxhsv.structure import calibrated_beam
+    from jaxhsv.vehicle import apply_overrides, make_vehicle
+
+    base = make_vehicle(calibrated_beam())
+    return apply_overrides(base, {**FROZEN, "beam.ei": float(base.beam.ei) * K})
+
 
 @pytest.fixture(scope="module")
-def forces(fpm_model):
+def golden_model():
+    from jaxhsv.models.fpm import PhysicsModel
+
+    return PhysicsModel(golden_vehicle())
+
+
+def golden_inputs(g=OLD):
+    """The frozen input points in our coordinates (eta, eta_dot times S)."""
+    return tuple(jnp.asarray(g[f"in_{k}"]) * (S if k in ("eta", "eta_dot") else 1.0)
+                 for k in INPUTS)
+
+
+@pytest.fixture(scope="module")
+def forces(golden_model):
     fn = jax.jit(jax.vmap(
-        lambda V, h, a, Q, e, ed, d, p: fpm_model.forces(V, h, a, Q, e, ed, d, p)))
-    return fn(*(jnp.asarray(OLD[f"in_{k}"]) for k in INPUTS))
+        lambda V, h, a, Q, e, ed, d, p: golden_model.forces(V, h, a, Q, e, ed, d, p)))
+    return fn(*golden_inputs())
 
 
 def _outputs(f):
-    out = {f"f_{k}": getattr(f, k) for k in ("L", "D", "T", "M", "N")}
+    """The frozen file's quantities, in the frozen coordinates (N times S)."""
+    out = {f"f_{k}": getattr(f, k) for k in ("L", "D", "T", "M")}
+    out["f_N"] = f.N * S
     out.update({f"x_{k}": v for k, v in f.extras.items()})
     return out
+
+
+def test_golden_vehicle_is_the_frozen_one_rescaled(golden_model):
+    """Same frequencies as the frozen structure (300 slug/ft, unscaled stiffness), modes
+    1/sqrt(K) of its modes, total mass m."""
+    from jaxhsv.structure import calibrated_beam, modes, total_mass
+
+    frozen = modes(calibrated_beam(), 3)
+    ours = golden_model.modes
+    np.testing.assert_allclose(np.asarray(ours.omega), np.asarray(frozen.omega), rtol=1e-11)
+    np.testing.assert_allclose(np.asarray(ours.Phi1) * S, np.asarray(frozen.Phi1), rtol=1e-10)
+    np.testing.assert_allclose(np.asarray(ours.Phi2) * S, np.asarray(frozen.Phi2), rtol=1e-10)
+    assert float(total_mass(golden_model.vehicle.structure)) == pytest.approx(FROZEN["m"],
+                                                                              rel=1e-13)
 
 
 def test_golden_inputs_are_the_same_points():
@@ -103,11 +180,13 @@ def test_forces_match_original_golden(forces):
 
 
 def test_table7_trim_and_jacobians_match_golden(fpm_model, table7_trim):
+    """Against ``golden_fpm_trim.npz`` (module docstring: the trim is not a point evaluation, so
+    it cannot be carried over from the frozen vehicle; frozen again with the masses tied)."""
     tr = table7_trim
-    assert rel_err(tr.unknowns, REFINED["trim_unknowns"]) <= RTOL
+    assert rel_err(tr.unknowns, TRIM["trim_unknowns"]) <= RTOL
     ss = linearize(fpm_model, tr)
     for k in ("A", "B"):
-        new, ref = np.asarray(getattr(ss, k)), REFINED[k]
+        new, ref = np.asarray(getattr(ss, k)), TRIM[k]
         # entrywise, relative to the entry or to 1e-6 of its row/column scale
         row = np.max(np.abs(ref), axis=1, keepdims=True)
         col = np.max(np.abs(ref), axis=0, keepdims=True)
@@ -117,18 +196,42 @@ def test_table7_trim_and_jacobians_match_golden(fpm_model, table7_trim):
         np.testing.assert_allclose(np.asarray(getattr(tr, k)), new, rtol=1e-12, atol=0)
 
 
-def test_database_matches_golden(fpm_model):
+def test_database_matches_golden(golden_model):
+    import dataclasses
+
+    from jaxhsv import Regime
     from jaxhsv.data import design as dsg
     from jaxhsv.data.generate import generate
+    from jaxhsv.models.fpm import TABLE1
 
-    # the golden file was frozen with the Table 1 eta numbers as printed (eta="paper")
+    # the golden file was frozen with the Table 1 eta numbers as printed (eta="paper"), which
+    # are the frozen coordinates: ours are S times them
     design = dsg.table1(method="halton", seed=7, eta="paper")
-    db = generate(fpm_model, design, 64, chunk_size=64)
+    design = dataclasses.replace(design, variables=tuple(
+        dsg.Variable(v.name, v.lo * S, v.hi * S) if v.name.startswith("eta") else v
+        for v in design.variables))
+    db = generate(golden_model, design, 64, chunk_size=64)
     for k, v in db.arrays.items():
         if k == "regime":
-            np.testing.assert_array_equal(v, REFINED["db_regime"])
-        else:
-            assert rel_err(v, REFINED[f"db_{k}"]) <= RTOL, k
+            # The Table 1 flag compares eta, eta_dot with the printed numbers, so in our
+            # coordinates it moves with them: every other bit is the frozen one, and that bit is
+            # set exactly where a sampled value lies outside the printed box.
+            table1 = int(Regime.OUT_OF_TABLE1_RANGE)
+            np.testing.assert_array_equal(np.asarray(v) & ~table1, REFINED["db_regime"] & ~table1)
+            outside = np.zeros(len(v), bool)
+            for name, (lo, hi) in TABLE1.items():
+                if name in ("eta", "eta_dot"):
+                    for i in range(3):
+                        x = np.asarray(db.arrays[f"{name}{i + 1}"])
+                        outside |= (x < lo[i]) | (x > hi[i])
+                elif name in db.arrays:
+                    x = np.asarray(db.arrays[name])
+                    outside |= (x < lo) | (x > hi)
+            np.testing.assert_array_equal((np.asarray(v) & table1) != 0, outside)
+            assert outside.any()  # the flag does move: the check above is not vacuous
+            continue
+        scale = S if k.startswith("eta") else 1 / S if k.startswith(("N", "C_N")) else 1.0
+        assert rel_err(np.asarray(v) / scale, REFINED[f"db_{k}"]) <= RTOL, k
 
 
 _DEFAULT_LEVEL_SCRIPT = r"""
@@ -137,11 +240,10 @@ import jax
 jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp, numpy as np
 sys.path[:0] = [{here!r}, {tests!r}]
-from test_fpm_golden import INPUTS, REFINED, _outputs, rel_err
+from test_fpm_golden import REFINED, _outputs, golden_inputs, golden_vehicle, rel_err
 from jaxhsv.models.fpm import PhysicsModel
-from jaxhsv.vehicle import calibrated_vehicle
-model = PhysicsModel(calibrated_vehicle())
-f = jax.jit(jax.vmap(model.forces))(*(jnp.asarray(REFINED[f"in_{{k}}"]) for k in INPUTS))
+model = PhysicsModel(golden_vehicle())
+f = jax.jit(jax.vmap(model.forces))(*golden_inputs(REFINED))
 errs = {{k: rel_err(v, REFINED[k]) for k, v in _outputs(f).items()}}
 same_regime = bool(np.array_equal(np.asarray(f.regime), REFINED["f_regime"]))
 print(json.dumps({{"flags": os.environ.get("XLA_FLAGS", ""), "worst": max(errs.values()),

@@ -15,6 +15,7 @@ from _helpers import ROOT
 from jaxhsv.cli import main
 from jaxhsv.vehicle import (
     ALIASES,
+    DERIVED,
     PARAMETERS,
     apply_overrides,
     calibrated_vehicle,
@@ -26,7 +27,7 @@ from jaxhsv.vehicle import (
 )
 
 
-M_CAL = 319.5916865201444  # the committed calibration's m [slug/ft]
+M_CAL = 319.8229818881784  # the committed calibration's m [slug/ft]
 
 
 @pytest.fixture(scope="module")
@@ -53,14 +54,22 @@ def test_calibrated_vehicle_is_the_committed_calibration(cal):
     # Independent construction: the beam-calibrated literature vehicle and the committed file's
     # parameters set field by field with tree_at.
     from jaxhsv.structure import calibrated_beam
+    from jaxhsv.vehicle._vehicle import tie_structure
 
     with open(os.path.join(ROOT, "jaxhsv", "vehicle", "calibrated_vehicle.json")) as f:
         params = json.load(f)["parameters"]
     ref = make_vehicle(calibrated_beam())
     for k, val in params.items():
-        ref = eqx.tree_at(lambda v, k=k: getattr(v, k), ref, jnp.asarray(val, jnp.float64))
-    assert _bits(cal) == _bits(ref)
+        get = (lambda v, k=k: getattr(v.beam, k[5:])) if k.startswith("beam.") else (
+            lambda v, k=k: getattr(v, k))
+        ref = eqx.tree_at(get, ref, jnp.asarray(val, jnp.float64))
+    # the stored level of the beam's mass follows m (tree_at above does not tie it)
+    assert _bits(cal) == _bits(tie_structure(ref))
     assert float(cal.m) == M_CAL
+    # the calibration scales the stiffness with m, so the frequencies stay eq. 27's
+    assert set(params) == {"m", "x_cg", "z_cg", "c_e", "x_hinge", "eta_c", "T_wall", "beam.ei"}
+    assert params["beam.ei"] == pytest.approx(float(calibrated_beam().ei) * M_CAL / 300.0,
+                                              rel=1e-12)
 
 
 def test_roundtrip_api_bit_for_bit(tmp_path, cal):
@@ -105,7 +114,7 @@ def test_partial_file_keeps_calibration_and_base_literature(tmp_path, cal):
 def test_aliases_are_the_paper_symbols(cal):
     v = load_vehicle("calibrated", sets=["tau_1=0.06", "tau_2=0.1", "beam.EI=2e8"])
     assert float(v.tau_1U) == 0.06 and float(v.tau_1L) == 0.1 and float(v.beam.ei) == 2e8
-    assert set(ALIASES.values()) <= {p.name for p in PARAMETERS}
+    assert set(ALIASES.values()) <= {p.name for p in PARAMETERS} | set(DERIVED)
     with pytest.raises(ValueError, match="given twice"):
         apply_overrides(cal, {"tau_2": 0.1, "tau_1L": 0.1})
     with pytest.raises(ValueError, match="tau_3.*derived"):
@@ -234,20 +243,40 @@ def test_set_refused_for_curve_fit_model(tmp_path, capsys):
     assert rc == 2 and len(err) == 1 and "--model fpm" in err[0]
 
 
-def test_masses_not_tied(cal):
-    """m is the rigid body's mass only: the modes follow the beam, not m."""
-    from jaxhsv.structure import modes, total_mass
+def test_one_mass(cal):
+    """m is the rigid body's mass and the structure's total; the beam gives the distribution."""
+    from jaxhsv.models.fpm import PhysicsModel
+    from jaxhsv.structure import OMEGA_PAPER, modes, total_mass
 
-    om = np.asarray(modes(cal.beam, 3).omega)
-    heavier = apply_overrides(cal, {"m": 400.0})
-    assert _bits(heavier.beam) == _bits(cal.beam)
-    np.testing.assert_array_equal(np.asarray(modes(heavier.beam, 3).omega), om)
-    # the beam's own mass moves them: omega ~ 1/sqrt(m0) at fixed shape (docs/structure.md)
-    m0 = float(cal.beam.mass_per_length)
-    b2 = apply_overrides(cal, {"beam.mass_per_length": 2 * m0}).beam
-    np.testing.assert_allclose(np.asarray(modes(b2, 3).omega), om / np.sqrt(2), rtol=1e-9)
-    assert float(total_mass(cal.beam)) == pytest.approx(300.0, rel=1e-12)
-    assert m0 * 100.0 == pytest.approx(292.27238, rel=1e-7)
+    m = float(cal.m)
+    assert float(total_mass(cal.structure)) == pytest.approx(m, rel=1e-13)
+    assert _bits(cal.structure) == _bits(cal.beam)  # the stored level is the tied one
+    om = np.asarray(modes(cal.structure, 3).omega)
+    # the calibration scaled the stiffness with m, so eq. 27 holds at the calibrated mass
+    np.testing.assert_allclose(om, OMEGA_PAPER, rtol=1e-9)
+    # twice the mass at the same stiffness and shape: omega / sqrt(2) (EI/m scaling, exact)
+    heavier = apply_overrides(cal, {"m": 2 * m})
+    assert float(total_mass(heavier.beam)) == pytest.approx(2 * m, rel=1e-13)
+    np.testing.assert_allclose(np.asarray(modes(heavier.structure, 3).omega), om / np.sqrt(2),
+                               rtol=1e-9)
+    # tree_at on m (no tie in the stored beam) gives the same model: the tie is made at use
+    traced = eqx.tree_at(lambda v: v.m, cal, jnp.asarray(2 * m))
+    np.testing.assert_array_equal(np.asarray(PhysicsModel(traced).modes.omega),
+                                  np.asarray(modes(heavier.structure, 3).omega))
+    # and differentiates: d omega_i / d m = -omega_i / (2 m)
+    dom = jax.jacfwd(lambda mm: modes(eqx.tree_at(lambda v: v.m, cal, mm).structure, 3).omega)(
+        jnp.asarray(m))
+    np.testing.assert_allclose(np.asarray(dom), -om / (2 * m), rtol=1e-7)
+    # point masses are part of m: the distribution carries the rest
+    pm = apply_overrides(cal, {"beam.point_positions": [60.0], "beam.point_masses": [20.0]})
+    assert float(total_mass(pm.structure)) == pytest.approx(m, rel=1e-13)
+    assert float(pm.beam.mass_per_length) == pytest.approx(
+        float(cal.beam.mass_per_length) * (m - 20.0) / m, rel=1e-12)
+    with pytest.raises(ValueError, match=r"point_masses sum to 400.*less than.*m = 319"):
+        apply_overrides(cal, {"beam.point_positions": [60.0], "beam.point_masses": [400.0]})
+    for name in ("beam.mass_per_length", "beam.m0", "beam.total_mass"):
+        with pytest.raises(ValueError, match=r"cannot be set.*set m"):
+            apply_overrides(cal, {name: 3.0})
 
 
 def test_docs_table_matches_code():
