@@ -33,7 +33,7 @@ errors): alpha +0.003 %, delta_e +0.003 %, phi -0.0001 %
 eta_c 0.6586, T_wall 1742.2 degR, beam.ei 2.0954e8 lbf ft^2/ft); eta = (0.3643, -0.0965,
 0.0168) versus Table 7's
 (-0.15266, -0.013716, -0.0019934): not reached. With eta weight 1 the fit pinned x_cg, c_e,
-x_hinge and T_wall at their bounds and still missed delta_e by 12 % and eta1 by 60 %.
+x_hinge and T_wall at their bounds and still missed delta_e by 11 % and eta1 by 67 %.
 """
 
 import argparse
@@ -163,7 +163,7 @@ def main(argv=None):
     ap.add_argument("--eta-weight", type=float, default=0.0,
                     help="weight of the eta errors relative to the rigid ones (default 0: the "
                          "first run with weight 1 pinned four parameters at their bounds and "
-                         "still missed delta_e by 12 %%, so eta is reported, not fitted)")
+                         "still missed delta_e by 11 %%, so eta is reported, not fitted)")
     ap.add_argument("--write", action="store_true",
                     help="write jaxhsv/vehicle/calibrated_vehicle.json")
     ap.add_argument("--out", default=None, help="alternative output path")

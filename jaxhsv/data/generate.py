@@ -529,8 +529,11 @@ def generate_to_file(
         return True
 
     if not job.plan(finished):
+        # Resumed after success: nothing computed; the counts are those of the file there.
+        n_bad = _n_invalid(dio.load_database(out).arrays) if group.is_main else 0
         return GenerationReport(
-            out if group.is_main else None, N, -1, 0, 0, 0, 0.0, 0.0, 0.0, len(runner.devices)
+            out if group.is_main else None, N, n_bad, len(bounds), 0, len(bounds), 0.0, 0.0,
+            float("nan"), len(runner.devices)
         )
 
     # The bar counts this process's share (process 0's only, under several processes).

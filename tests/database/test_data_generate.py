@@ -98,6 +98,11 @@ def test_file_equals_memory_and_resume_identity(tmp_path, db):
     for k in db.keys():
         np.testing.assert_array_equal(a[k], db[k])
     assert not os.path.exists(partial_dir(full))
+    # the same job again: nothing computed, the counts those of the file (not placeholders)
+    again = generate_to_file(ToyModel(), DESIGN, N, out=full, chunk_size=CHUNK, progress=False,
+                             resume=True)
+    assert (again.chunks_computed, again.chunks_skipped, again.chunks_total) == (0, 5, 5)
+    assert again.n_invalid == rep.n_invalid and again.path == rep.path
 
     # interrupted after 2 chunks, then resumed
     out = tmp_path / "resumed.npz"
