@@ -152,7 +152,7 @@ def outside_ranges(values, ranges, *, source="") -> list[dict]:
 
 
 def format_outside(item) -> str:
-    """One entry of ``outside_ranges`` in words: ``eta2 = -0.09995 ft*slug^0.5 is outside
+    """One entry of ``outside_ranges`` in words: ``eta2 = -0.096454 ft*slug^0.5 is outside
     [-0.03, 0.04] (Table 1)``."""
     unit = f" {item['unit']}" if item["unit"] else ""
     lo, hi = item["range"]

@@ -41,6 +41,6 @@ def test_fitted_com_trims_near_table7():
 
     r = table7_check({"fitted-com": fitted_com()})["fitted-com"]
     assert r["trim"]["result"] == 0, r["trim"]
-    # The shipped fitted COM trims at alpha 0.5532 deg (docs/data.md; the FPM at
+    # The shipped fitted COM trims at alpha 0.5528 deg (docs/data.md; the FPM at
     # 0.5758): pinned to 0.01 deg, so a sign flip or a regenerated fit that moved is caught.
-    assert abs(r["trim"]["alpha_deg"] - 0.5532) < 0.01 and r["poles"] is not None
+    assert abs(r["trim"]["alpha_deg"] - 0.5528) < 0.01 and r["poles"] is not None

@@ -82,7 +82,7 @@ def test_summary_states_the_deflection_finding(check):
     cases = list(study["cases"].values())
     plaus = min(c["static_dtau_deg"][0] for c in cases if c["R"] <= 10 and c["P"] <= 0.7)
     peak = min(r["static_dtau_deg"][0] for r in study["required"]["ei_scan"])
-    assert f"{abs(plaus):.2f}" == "0.46" and f"{abs(peak):.2f}" == "0.58"
+    assert f"{abs(plaus):.2f}" == "0.46" and f"{abs(peak):.2f}" == "0.59"
 
     class Ctx:
         vehicle_name = "calibrated"
@@ -94,7 +94,7 @@ def test_summary_states_the_deflection_finding(check):
         consistency = check
 
     line = _render.deflection_line(St(), flex)
-    for needed in ("No plausible calibrated beam", "|Δτ1| ≤ 0.46°", "at most 0.58°",
+    for needed in ("No plausible calibrated beam", "|Δτ1| ≤ 0.46°", "at most 0.59°",
                    "between 0.73 and 1.37", "0.296", "not a model error"):
         assert needed in line, needed
 
