@@ -144,6 +144,11 @@ BAD = [
     ("file", {"base": "moon", "parameters": {}}, r"base='moon' is not one of"),
     ("file", [1, 2], r"must hold a JSON object"),
     ("set", ["x_cg"], r"--set 'x_cg' must be NAME=VALUE"),
+    ("set", ["beam.m0=3"], r"'beam.m0' \(beam.mass_per_length\) cannot be set: .*set m "),
+    ("file", {"parameters": {"beam.mass_per_length": 3.0}},
+     r"'beam.mass_per_length' cannot be set: .*derived from the vehicle's one mass"),
+    ("set", ["beam.point_positions=[60]", "beam.point_masses=[400]"],
+     r"point_masses sum to 400 slug/ft, which must be less than the vehicle's mass m = 319.8"),
 ]
 
 
