@@ -22,7 +22,7 @@ Method (ours):
    reports how far alpha, delta_e, phi move.
 
 Bounds (the "plausible" family; each named in docs/structure.md, numbers ours):
-- total beam mass = the calibrated vehicle's rigid-body mass m (319.82 slug/ft): all of the
+- total beam mass = the calibrated vehicle's one mass m (319.82 slug/ft): all of the
   vehicle's mass rides on the structure, concentrated or distributed;
 - distributed mass m(xi) and stiffness EI(xi): log-Legendre degree 1-4 each, max/min <= R;
 - three point masses at stations inside documented bays: forebody payload/avionics bay
