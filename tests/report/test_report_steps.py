@@ -29,6 +29,9 @@ def test_failed_step_is_recorded_and_the_rest_renders(tmp_path, monkeypatch):
     assert "traceback" not in sec["structure"]
     assert sec["vehicle"]["status"] == "ok" and sec["vehicle"]["figures"] == ["figures/vehicle.png"]
     assert set(sec["vehicle"]) == {"title", "text", "figures", "data", "status", "seconds"}
+    # the one mass, with the frequencies it gives (eq. 27 for the calibrated vehicle)
+    assert "Mass m = 319.82 slug/ft, the rigid body's and the structure's" in sec["vehicle"]["text"]
+    assert "ω = 19.7437, 47.7851, 94.8203 rad/s" in sec["vehicle"]["text"]
     assert sec["misprints"]["data"] == MisprintsResult(sec["misprints"]["table"][1]).data()
     md = (tmp_path / "report.md").read_text()
     assert "**This section failed**: RuntimeError: planted failure" in md
