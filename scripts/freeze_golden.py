@@ -12,6 +12,10 @@ trim, A and B there, and a small database. Run with the code whose results are t
 The shipped files were written from a checkout of commit 9070b43 (the model before the restructuring
 for compile time): ``golden_fpm.npz`` as it was, ``golden_fpm_cheb96.npz`` with that checkout's
 ``N_CHEB`` mode-table size raised from 48 to 96 (tests/models/test_fpm_golden.py says why).
+``golden_fpm_trim.npz`` was written with ``--trim-only`` by the code that ties the structure's
+mass to the vehicle's m (the older files' trim belongs to a vehicle whose structure carried
+300 slug/ft under a 319.59 slug/ft rigid body; the test module docstring explains how the
+older files are still compared).
 """
 
 import argparse
