@@ -49,10 +49,7 @@ from jaxhsv.analysis import classify_modes, linearize, trim  # noqa: E402
 from jaxhsv.analysis._trim import _residual_scale, _unknown_maps  # noqa: E402
 from jaxhsv.dynamics._eom import eom_jacobian  # noqa: E402
 from jaxhsv.models.fpm import PhysicsModel  # noqa: E402
-from jaxhsv.vehicle import (
-    DERIVED,  # noqa: E402
-    calibrated_vehicle,  # noqa: E402
-)
+from jaxhsv.vehicle import DERIVED, calibrated_vehicle  # noqa: E402
 
 
 def _leaf_names(params):

@@ -50,7 +50,7 @@ def render_vehicle(res, ctx):
             else "A user vehicle (a vehicle file and/or --set changes, docs/vehicle.md): no "
             "number of it is marked calibrated."
         )
-        + _mass_sentence(res.vehicle)
+        + _mass_sentence(res)
         + " Numbers marked *calibrated* agree by construction; all others are predictions."
     )
     return Section(
@@ -70,17 +70,12 @@ def render_vehicle(res, ctx):
     )
 
 
-def _mass_sentence(vehicle) -> str:
+def _mass_sentence(res) -> str:
     """The vehicle's one mass, in words (docs/vehicle.md "Mass")."""
-    try:
-        from ..structure import modes
-
-        om = ", ".join(f"{w:.4f}" for w in modes(vehicle.structure, 3).omega.tolist())
-        return (f" Mass m = {float(vehicle.m):.2f} slug/ft, the rigid body's and the structure's "
-                f"(the beam distributes it; its stiffness level EI0 = "
-                f"{float(vehicle.beam.ei):.5g} lbf·ft²/ft gives ω = {om} rad/s at that mass).")
-    except (AttributeError, TypeError):  # a structure type without these fields
-        return f" Mass m = {float(vehicle.m):.2f} slug/ft."
+    om = ", ".join(f"{w:.4f}" for w in res.omega.tolist())
+    return (f" Mass m = {float(res.vehicle.m):.2f} slug/ft, the rigid body's and the structure's "
+            f"(the beam distributes it; its stiffness level EI0 = "
+            f"{float(res.vehicle.beam.ei):.5g} lbf·ft²/ft gives ω = {om} rad/s at that mass).")
 
 
 def _signs(s):

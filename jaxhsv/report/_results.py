@@ -85,6 +85,7 @@ class VehicleResult:
     name: str  #: 'calibrated', 'literature' or the user's vehicle spec
     vehicle: Any  #: `jaxhsv.vehicle.Vehicle` (drawn by the render)
     trim_calibration_file: bool  #: the Table 7 trim calibration file is shipped
+    omega: np.ndarray  #: ω_i [rad/s] of its structure (the beam at the vehicle's mass m)
 
     def data(self):
         return {"trim_calibration_file": self.trim_calibration_file}

@@ -90,14 +90,17 @@ class _Ctx:
 
 
 def step_vehicle(ctx) -> VehicleResult:
+    from ..structure import modes
     from ..vehicle import load_vehicle
 
     veh = ctx.vehicle if ctx.vehicle is not None else load_vehicle(ctx.vehicle_name)
     ctx.cache["vehicle"] = veh
+    ctx.cache["modes"] = md = modes(veh.structure)  # the vehicle's modes, for every step
     return VehicleResult(
         name=ctx.vehicle_name,
         vehicle=veh,
         trim_calibration_file=os.path.exists(_CALIBRATED_VEHICLE_FILE),
+        omega=np.asarray(md.omega),
     )
 
 
@@ -155,9 +158,7 @@ def eta_consistency(vehicle_modes=None) -> EtaConsistency:
 
 
 def step_structure(ctx) -> StructureResult:
-    from ..structure import modes
-
-    md = modes(ctx.cache["vehicle"].structure)
+    md = ctx.cache["modes"]
     dt1, dt2 = (float(v) for v in md.delta_tau(np.asarray(TABLE7["eta"])))
     return StructureResult(
         modes=md,
@@ -176,10 +177,9 @@ def _trim_point_on_figure6(ctx):
     if tr is None or fpm is None or not bool(np.asarray(tr.converged)):
         return None
     from ..atmosphere import us76
-    from ..structure import modes
 
     eta = np.asarray(tr.eta)
-    dt1 = float(modes(ctx.cache["vehicle"].structure).delta_tau(eta)[0])
+    dt1 = float(fpm.modes.delta_tau(eta)[0])
     V = TABLE7["mach"] * float(us76(TABLE7["h"]).a)
     from ..plotting.aero import forces_at  # the Figure 6 sweep's compiled program
 
@@ -258,7 +258,7 @@ def step_trim(ctx) -> TrimResult:
     fitted = None
     cs = ctx.cache.get("fitted_coeffs")
     if cs is not None:
-        com = _com_from(cs, veh)
+        com = _com_from(cs, fpm)
         tr_com = trim(com, mach=TABLE7["mach"], altitude=TABLE7["h"])
         ctx.cache["com"] = com
         ctx.cache["trim_com"] = tr_com
@@ -272,11 +272,12 @@ def step_trim(ctx) -> TrimResult:
     )
 
 
-def _com_from(cs, veh):
+def _com_from(cs, fpm):
+    """The curve-fit model of coefficients ``cs`` with the reference quantities, mass and
+    frequencies of the physics-based model ``fpm``'s vehicle."""
     from ..models.com import CurveFitModel
-    from ..structure import modes
 
-    md = modes(veh.structure)
+    veh = fpm.vehicle
     return CurveFitModel(
         cs,
         S=veh.S_ref,
@@ -284,7 +285,7 @@ def _com_from(cs, veh):
         z_T=veh.z_T,
         mass=veh.m,
         Iyy=veh.Iyy,
-        omega=md.omega,
+        omega=fpm.modes.omega,
         zeta=veh.zeta,
     )
 

@@ -164,15 +164,21 @@ def _shape_factor(beam, coeffs, xi):
     return jnp.exp(p @ coeffs)
 
 
+def _mass_shape_integral(beam):
+    """int_0^L m(xi) dxi / m0 [ft]: the distributed mass per unit level, by the beam's own
+    Gauss-Legendre rule (exact to ~1e-14 for these smooth shapes)."""
+    u, w = gauss_legendre_01(beam.n_quad)
+    dt = beam.length.dtype
+    shape = _shape_factor(beam, beam.mass_shape, jnp.asarray(u, dt) * beam.length)
+    return beam.length * jnp.sum(jnp.asarray(w, dt) * shape)
+
+
 def total_mass(beam: Beam):
     """Total beam mass per unit span [slug/ft]: int_0^L m dxi + sum of point masses.
 
     Integrated by the beam's own Gauss-Legendre rule (exact to ~1e-14 for these smooth m).
     """
-    u, w = gauss_legendre_01(beam.n_quad)
-    dt = beam.length.dtype
-    m = mass_distribution(beam, jnp.asarray(u, dt) * beam.length)
-    return beam.length * jnp.sum(jnp.asarray(w, dt) * m) + jnp.sum(beam.point_masses)
+    return beam.mass_per_length * _mass_shape_integral(beam) + jnp.sum(beam.point_masses)
 
 
 def with_total_mass(beam: Beam, total):
@@ -190,11 +196,8 @@ def with_total_mass(beam: Beam, total):
     Returns:
         A new `Beam` (``eqx.tree_at``; static fields unchanged).
     """
-    u, w = gauss_legendre_01(beam.n_quad)
     dt = beam.length.dtype
-    shape = _shape_factor(beam, beam.mass_shape, jnp.asarray(u, dt) * beam.length)
-    distributed_per_m0 = beam.length * jnp.sum(jnp.asarray(w, dt) * shape)
-    m0 = (jnp.asarray(total, dt) - jnp.sum(beam.point_masses)) / distributed_per_m0
+    m0 = (jnp.asarray(total, dt) - jnp.sum(beam.point_masses)) / _mass_shape_integral(beam)
     return eqx.tree_at(lambda b: b.mass_per_length, beam, m0.astype(beam.mass_per_length.dtype))
 
 

@@ -495,8 +495,7 @@ def make_vehicle(beam, options: Options | None = None, **overrides) -> Vehicle:
         raise ValueError(f"unknown vehicle parameter(s): {sorted(unknown)}")
     kw.update(overrides)
     kw = {k: _f(val) for k, val in kw.items()}
-    beam = _tie_mass(beam, kw["m"]) if is_concrete(kw["m"]) else beam
-    return Vehicle(beam=beam, options=options or Options(), **kw)
+    return Vehicle(beam=_tie_mass(beam, kw["m"]), options=options or Options(), **kw)
 
 
 def literature_vehicle(options: Options | None = None) -> Vehicle:
